@@ -1,0 +1,96 @@
+"""The Surface contract every form kind implements.
+
+A surface maps the unit square (u, v) in [0, 1]^2 to points in millimetres.
+Orientation convention: u runs along the columns (left to right), v along the
+rows (bottom to top). The normal is ``Su x Sv`` normalised; units are offset
+along it (or against it when the design says ``flip``).
+
+Subclasses implement :meth:`_evaluate` (vectorised) and may override
+:meth:`derivatives` with analytic derivatives; the default uses central
+finite differences, which is accurate to about 1e-9 relative.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_H = 1e-6
+
+
+class Surface:
+    """Abstract, immutable parametric surface on [0, 1]^2 (millimetres).
+
+    Attributes
+    ----------
+    closed_u : bool
+        True when S(0, v) == S(1, v) for every v: the grid wraps in u.
+    kind : str
+        The design's form kind that made it.
+    """
+
+    closed_u: bool = False
+    kind: str = "surface"
+
+    # -- to implement -------------------------------------------------------
+    def _evaluate(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Points for broadcast-compatible float arrays u, v -> (..., 3)."""
+        raise NotImplementedError
+
+    # -- public API ---------------------------------------------------------
+    def _wrap(self, u):
+        u = np.asarray(u, dtype=float)
+        return np.mod(u, 1.0) if self.closed_u else u
+
+    def evaluate(self, u, v) -> np.ndarray:
+        """S(u, v): (..., 3) float64 points for broadcastable u, v."""
+        u = self._wrap(u)
+        v = np.asarray(v, dtype=float)
+        u, v = np.broadcast_arrays(u, v)
+        return self._evaluate(u, v)
+
+    def derivatives(self, u, v):
+        """(S, Su, Sv), each (..., 3), for broadcastable u, v."""
+        u = np.asarray(u, dtype=float)
+        v = np.asarray(v, dtype=float)
+        u, v = np.broadcast_arrays(u, v)
+        s = self.evaluate(u, v)
+        su = (self.evaluate(u + _H, v) - self.evaluate(u - _H, v)) / (2 * _H)
+        sv = (self.evaluate(u, v + _H) - self.evaluate(u, v - _H)) / (2 * _H)
+        return s, su, sv
+
+    def frame(self, u, v):
+        """(S, Su, Sv, N) with N the unit normal Su x Sv / |Su x Sv|."""
+        s, su, sv = self.derivatives(u, v)
+        n = np.cross(su, sv)
+        length = np.linalg.norm(n, axis=-1, keepdims=True)
+        n = n / np.where(length > 0, length, 1.0)
+        return s, su, sv, n
+
+    def normal(self, u, v) -> np.ndarray:
+        """Unit normal (..., 3)."""
+        return self.frame(u, v)[3]
+
+
+class Reoriented(Surface):
+    """A surface with its parameters swapped and/or reversed (swap_uv, reverse_u, reverse_v)."""
+
+    def __init__(self, inner: Surface, swap_uv=False, reverse_u=False, reverse_v=False, closed_u=None):
+        self.inner = inner
+        self.swap_uv = bool(swap_uv)
+        self.reverse_u = bool(reverse_u)
+        self.reverse_v = bool(reverse_v)
+        self.kind = inner.kind
+        self.closed_u = inner.closed_u if closed_u is None else closed_u
+
+    def _map(self, u, v):
+        if self.reverse_u:
+            u = 1.0 - u
+        if self.reverse_v:
+            v = 1.0 - v
+        if self.swap_uv:
+            u, v = v, u
+        return u, v
+
+    def _evaluate(self, u, v):
+        a, b = self._map(u, v)
+        return self.inner.evaluate(a, b)

@@ -1,0 +1,1 @@
+"""The ``brickwork`` command line (one module per subcommand)."""

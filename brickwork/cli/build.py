@@ -1,0 +1,114 @@
+"""``brickwork build [DESIGN]``: design file -> folder of printable units."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from brickwork.lengths import FACTORS
+
+TYPOLOGY_ORDER = ("TLE", "TIB", "TRE", "MLE", "IB", "MRE", "BLE", "BIB", "BRE")
+
+HELP = "build the units of a design (default: the built-in shell)"
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
+    return value
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("build", help=HELP, description=HELP.capitalize() + ".")
+    p.add_argument("design", nargs="?", metavar="DESIGN",
+                   help="design file (.toml); omit for the built-in semi-enclosed shell")
+    p.add_argument("-o", "--output", metavar="OUT",
+                   help="output folder (default: out/<design name> in the current folder)")
+    p.add_argument("--rows", type=_int, metavar="N", help="override grid.rows")
+    p.add_argument("--columns", type=_int, metavar="N", help="override grid.columns")
+    p.add_argument("--thickness", type=_number, metavar="X",
+                   help="override unit.thickness (in the design file's units)")
+    p.add_argument("--tolerance", type=_number, metavar="X",
+                   help="override connectors.tolerance, clearance per side (design file's units)")
+    p.add_argument("--output-units", metavar="U", help="length unit of written files: " + ", ".join(FACTORS))
+    p.add_argument("--workers", type=_positive_int, metavar="N",
+                   help="worker processes (default: one per CPU)")
+    p.add_argument("--max-units", type=_positive_int, metavar="N",
+                   help="raise the limit on rows x columns")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(run=run)
+    return p
+
+
+def overrides_from(args) -> dict:
+    keys = ("rows", "columns", "thickness", "tolerance", "output_units", "max_units")
+    return {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+
+
+def default_out_dir(design) -> Path:
+    from brickwork.design import slugify
+
+    return Path("out") / slugify(design.name)
+
+
+def pipeline_build(design, out_dir: Path, workers, progress: bool):
+    """Call ``brickwork.pipeline.build`` (imported here, lazily; tests patch this or the module)."""
+    pipeline = importlib.import_module("brickwork.pipeline")
+    return pipeline.build(design, out_dir, workers=workers, progress=progress)
+
+
+def _fmt_volume(value: float) -> str:
+    return f"{value:,.4g}" if abs(value) < 1000 else f"{value:,.0f}"
+
+
+def summary(design, report) -> list[str]:
+    """The lines printed after a build."""
+    counts = dict(getattr(report, "typology_counts", {}) or {})
+    order = [t for t in TYPOLOGY_ORDER if t in counts] + sorted(t for t in counts if t not in TYPOLOGY_ORDER)
+    volume_mm3 = float(report.volume)
+    lines = [f"built {report.units} units of '{design.name}' "
+             f"({design.grid.rows} rows x {design.grid.columns} columns)"]
+    if order:
+        lines.append("  typologies: " + "  ".join(f"{t} {counts[t]}" for t in order))
+    if design.units == "mm":
+        lines.append(f"  volume: {_fmt_volume(volume_mm3)} mm^3")
+    else:
+        v = volume_mm3 / FACTORS[design.units] ** 3
+        lines.append(f"  volume: {_fmt_volume(v)} {design.units}^3 ({_fmt_volume(volume_mm3)} mm^3)")
+    lines.append(f"  time: {float(report.seconds):.1f} s")
+    lines.append(f"  output: {report.out_dir}")
+    for note in getattr(report, "notes", None) or ():
+        lines.append(f"  note: {note}")
+    return lines
+
+
+def run(args) -> int:
+    from brickwork.design import load_design
+
+    design = load_design(args.design, overrides_from(args))     # DesignError before anything is written
+    out_dir = Path(args.output) if args.output else default_out_dir(design)
+    progress = (not args.no_progress) and sys.stderr.isatty()
+    report = pipeline_build(design, out_dir, workers=args.workers, progress=progress)
+    for line in summary(design, report):
+        print(line)
+    return 0

@@ -1,0 +1,1 @@
+"""Writers and readers of brickwork's output files (STL, manifest)."""

@@ -1,0 +1,1 @@
+"""Unit builder: body (patch + offset + sides), connectors (tabs, swept notches), void, label."""

@@ -1,0 +1,244 @@
+"""Build one unit: body + tabs - swept notches - pocket - label, checked and rounded for STL.
+
+Every unit is computed from its grid indices and the model alone, so the
+result is the same whichever process builds it and in whatever order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from manifold3d import CrossSection, FillRule, Manifold, Mesh64, OpType
+
+from ..errors import DesignError, GeometryError
+from ..lengths import factor
+from ..typology import typology, unit_id
+from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, signed_volume
+from .connectors import insertion_direction, joint, notch_pieces
+from .label import fit_label
+from .void import pocket_lattice, pocket_region
+
+
+_BODY_FACE = 1 << 40
+
+
+@dataclass(frozen=True)
+class UnitResult:
+    """A finished unit, ready to write (lengths in the output unit)."""
+
+    id: str
+    row: int
+    column: int
+    typology: str
+    vertices: np.ndarray      # (n, 3) float32, output units
+    faces: np.ndarray         # (m, 3) int32
+    volume: float             # output units^3, of the float32 mesh
+    bbox: tuple
+    removed: dict             # mm^3: void, label, notch_clearance
+    tab_volume: float         # mm^3 of this unit's tabs beyond its cell
+    labelled: bool
+    insertion_direction: tuple
+    tabs: tuple               # ((side, receiver id), ...)
+
+
+def _manifold(v, f, name, what, face_ids=False):
+    # body triangles carry face ids >= _BODY_FACE so they can be told apart after booleans
+    kw = {"face_id": np.arange(len(f), dtype=np.uint64) + _BODY_FACE} if face_ids else {}
+    m = Manifold(Mesh64(vert_properties=np.array(v, dtype=np.float64),
+                        tri_verts=np.array(f, dtype=np.uint64), **kw))
+    if m.status().name != "NoError":
+        raise GeometryError(name, f"{what} is not a valid solid ({m.status().name})")
+    return m
+
+
+def _check(m, name, what):
+    if m.status().name != "NoError":
+        raise GeometryError(name, f"{what} failed ({m.status().name})")
+    return m
+
+
+def _label_solid(model, row, col, pk, name):
+    """Engraved label as a manifold warped onto the pocket floor / back face, or None."""
+    d = model.design
+    fitted = fit_label(name, pk.width, pk.height, d.unit.label_min_height)
+    if fitted is None:
+        if d.unit.allow_unlabelled:
+            return None
+        raise DesignError(
+            "unit.label",
+            f"label {name!r} does not fit on unit {name} ({pk.width:.1f} x {pk.height:.1f} mm free, "
+            f"text at least {d.unit.label_min_height} mm tall); lower unit.label_min_height, use fewer "
+            "rows/columns, or set unit.allow_unlabelled = true to leave such units unlabelled",
+        )
+    polys, _ = fitted
+    depth = d.unit.label_depth
+    over = min(0.5 * (pk.t_top - pk.t_floor), max(1.0, depth))
+    cs = CrossSection(polys, FillRule.EvenOdd)
+    solid = cs.extrude(depth + over)
+    uc, vc = 0.5 * (pk.u0 + pk.u1), 0.5 * (pk.v0 + pk.v1)
+    gu, gv = model.shell.gradient_norms(uc, vc, pk.t_floor)
+    # read from the back: looking against the offset direction, +u is to the right
+    # when the offset follows the normal; mirror when it is flipped
+    sx = float(gu) * (1.0 if model.sign > 0 else -1.0)
+    sy = float(gv)
+    t_base = pk.t_floor - depth
+    shell = model.shell
+
+    def warp(p):
+        p = np.asarray(p)
+        return shell.points(uc + sx * p[:, 0], vc + sy * p[:, 1], t_base + p[:, 2])
+
+    solid = solid.warp_batch(warp)
+    return _check(solid, name, "label")
+
+
+def _shared_mask(model, row, col, tags):
+    shared = np.zeros(len(tags), dtype=bool)
+    for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN), ("above", B_MAX)):
+        if model.neighbour(row, col, side) is not None:
+            shared |= tags == tag
+    return shared
+
+
+def _round_directed(v64, f, tri_src, body_v, body_f, shared):
+    """Round to float32 keeping boolean-made vertices on shared faces inside the unit.
+
+    Lattice vertices round to nearest, identically in both neighbours. A vertex
+    created by a boolean on a shared interface triangle is moved, ulp by ulp,
+    until it lies on this unit's side of that triangle's (rounded) plane, so
+    float32 rounding can only open hair gaps, never overlaps.
+    """
+    v32 = v64.astype(np.float32)
+    on_shared = (tri_src >= 0) & shared[np.maximum(tri_src, 0)]
+    if not on_shared.any():
+        return v32
+    tris = np.nonzero(on_shared)[0]
+    verts = f[tris]                       # (k, 3)
+    src = tri_src[tris]
+    pair_v = verts.ravel()
+    pair_t = np.repeat(src, 3)
+    # skip original lattice vertices (they are shared exactly)
+    key = np.ascontiguousarray(body_v).view(np.dtype((np.void, 24))).ravel()
+    vk = np.ascontiguousarray(v64[pair_v]).view(np.dtype((np.void, 24))).ravel()
+    keep = ~np.isin(vk, key)
+    pair_v, pair_t = pair_v[keep], pair_t[keep]
+    if len(pair_v) == 0:
+        return v32
+    c = body_v.astype(np.float32).astype(np.float64)[body_f[pair_t]]  # (k, 3, 3)
+    n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    for _ in range(16):
+        dist = np.einsum("ij,ij->i", v32[pair_v].astype(np.float64) - c[:, 0], n)
+        bad = dist > 0
+        if not bad.any():
+            return v32
+        idx = pair_v[bad]
+        step_dir = -np.sign(n[bad])
+        cur = v32[idx]
+        target = np.where(step_dir > 0, np.float32(np.inf), np.float32(-np.inf)).astype(np.float32)
+        moved = np.where(step_dir != 0, np.nextafter(cur, target), cur)
+        v32[idx] = moved
+    raise RuntimeError("float32 rounding could not keep a vertex inside its unit")
+
+
+def _closed_manifold(f):
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    key = e[:, 0].astype(np.int64) * (int(f.max()) + 1) + e[:, 1]
+    rkey = e[:, 1].astype(np.int64) * (int(f.max()) + 1) + e[:, 0]
+    uniq, counts = np.unique(key, return_counts=True)
+    if (counts != 1).any():
+        return False
+    return bool(np.isin(rkey, uniq).all())
+
+
+def build_unit(model, row: int, col: int) -> UnitResult:
+    """Build, check and round the unit at (row, col)."""
+    g = model.grid
+    d = model.design
+    name = unit_id(row, col)
+    me = (row, col)
+    v, f, tags = model.cell_body(row, col)
+    body = _manifold(v, f, name, "body", face_ids=True)
+
+    adds = [body]
+    tabs = []
+    tab_volume = 0.0
+    for side, nb_side in (("right", "right"), ("top", "above")):
+        nb = model.neighbour(row, col, nb_side)
+        if nb is None or nb == me:
+            continue
+        j = joint(model, side, row, col)
+        tv, tf, _ = block_mesh(j.tab)
+        adds.append(_manifold(tv, tf, name, f"{side} tab"))
+        tabs.append((side, unit_id(*nb)))
+        # the part of the tab beyond the interface (between the root and end levels)
+        tab_volume += signed_volume(tv, tf) * (d.connectors.protrusion * model.thickness) / (
+            d.connectors.protrusion * model.thickness + max(0.1 * model.thickness, 5 * d.unit.chord_tolerance))
+
+    cuts = []
+    has = {"left": False, "right": bool(any(s == "right" for s, _ in tabs)),
+           "bottom": False, "top": bool(any(s == "top" for s, _ in tabs))}
+    left = model.neighbour(row, col, "left")
+    if left is not None and left != me:
+        cuts += notch_pieces(joint(model, "right", *left))
+        has["left"] = True
+    below = model.neighbour(row, col, "below")
+    if below is not None:
+        cuts += notch_pieces(joint(model, "top", *below))
+        has["bottom"] = True
+
+    solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
+    vol_body_tabs = _check(solid, name, "adding the tabs").volume()
+    if cuts:
+        solid = _check(Manifold.batch_boolean([solid] + cuts, OpType.Subtract), name, "cutting the notches")
+    vol_notched = solid.volume()
+
+    pk = pocket_region(model, row, col, has, d.unit.void)
+    vol_voided = vol_notched
+    if d.unit.void:
+        pv, pf, _ = block_mesh(pocket_lattice(model, row, col, pk))
+        solid = _check(solid - _manifold(pv, pf, name, "pocket"), name, "cutting the pocket")
+        vol_voided = solid.volume()
+    labelled = False
+    if d.unit.label == "back":
+        lab = _label_solid(model, row, col, pk, name)
+        if lab is not None:
+            solid = _check(solid - lab, name, "engraving the label")
+            labelled = True
+    vol_final = solid.volume()
+    if vol_final <= 0:
+        raise GeometryError(name, "the unit has no volume left")
+    parts = len(solid.decompose())
+    if parts != 1:
+        raise GeometryError(name, f"the unit fell apart into {parts} pieces (a notch, pocket or label cut through it)")
+
+    out = solid.to_mesh64()
+    v64 = np.array(out.vert_properties, dtype=np.float64)[:, :3]
+    fo = np.array(out.tri_verts, dtype=np.int64)
+    face_id = np.asarray(out.face_id, dtype=np.int64)
+    tri_src = np.where(face_id >= _BODY_FACE, face_id - _BODY_FACE, -1)
+    scale = 1.0 / factor(d.output_units)
+    v_out = v64 * scale
+    v32 = _round_directed(v_out, fo, tri_src, v * scale, f, _shared_mask(model, row, col, tags))
+    # merge vertices that became identical in float32 and drop collapsed triangles
+    uniq, inv = np.unique(v32, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    f32 = inv[fo]
+    ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
+    f32 = f32[ok]
+    if not _closed_manifold(f32):
+        raise GeometryError(name, "the mesh is not closed after float32 rounding")
+    v_final = np.ascontiguousarray(uniq, dtype=np.float32)
+    vol_out = signed_volume(v_final.astype(np.float64), f32)
+    dirn = insertion_direction(model, row, col)
+    return UnitResult(
+        id=name, row=row, column=col,
+        typology=typology(row, col, g.rows, g.columns, g.closed_u),
+        vertices=v_final, faces=f32.astype(np.int32), volume=vol_out,
+        bbox=(tuple(map(float, v_final.min(0))), tuple(map(float, v_final.max(0)))),
+        removed={"void": vol_notched - vol_voided, "label": vol_voided - vol_final,
+                 "notch_clearance": vol_body_tabs - vol_notched},
+        tab_volume=tab_volume, labelled=labelled,
+        insertion_direction=tuple(float(x) for x in dirn), tabs=tuple(tabs),
+    )

@@ -1,0 +1,240 @@
+"""Tabs, notches and insertion directions (thesis figure 3.9, made assemblable).
+
+A *joint* is an interface between two grid neighbours: "right" joints lie on
+u = const between (r, c) and (r, c + 1), "top" joints on v = const between
+(r, c) and (r + 1, c). The first unit (the *owner*) carries the tab; the
+second (the *receiver*) the notch. Both are computed from the joint alone, so
+owner and receiver agree exactly.
+
+Joint coordinates: ``a`` runs along the edge, ``b`` across the interface
+(into the receiver), ``t`` through the thickness. The tab spans the middle
+``span`` of the edge (by arc length) and the middle ``depth`` of the
+thickness, protrudes ``protrusion x thickness`` into the receiver and is rooted
+into the owner by an overcut. The notch is the tab grown by the tolerance on
+every side (each vertex moved by ``tol x |grad|`` in parameter space, which is
+``tol`` millimetres), then swept along the straight path the tab travels
+relative to the receiver during assembly:
+
+- receiver placed after the owner: it arrives along its insertion direction
+  ``d``, so the notch is ``grown tab + s d`` for s >= 0;
+- receiver placed before the owner (the closing unit of a ring): the tab
+  arrives along the owner's ``d``, so the notch is ``grown tab - s d``.
+
+The sweep is the union of the convex hulls of consecutive sections and their
+translates; sections are dense enough that the hull adds less than 2 % of the
+tolerance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numpy as np
+
+from ..errors import GeometryError
+from ..typology import unit_id
+from .block import A_MAX, A_MIN, B_MIN
+
+MAX_SECTIONS = 24
+
+
+def tab_root(model) -> float:
+    """Overcut of tabs into the owner and of notch mouths into the owner's side (mm)."""
+    return max(0.1 * model.thickness, 5.0 * model.design.unit.chord_tolerance)
+
+
+def protrusion(model) -> float:
+    return model.design.connectors.protrusion * model.thickness
+
+
+def _unit(v):
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def _triangle_normals(v, f):
+    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def placed_before(model, a, b) -> bool:
+    return model.order(*a) < model.order(*b)
+
+
+def insertion_direction(model, row: int, col: int) -> np.ndarray:
+    """Straight direction along which unit (row, col) moves into place.
+
+    Starts from the chord from the unit's top edge to its bottom edge ("down
+    the wall") and tilts it the least so that it never moves into a unit
+    already placed: for every face shared with a placed neighbour, the
+    direction must not point out of that face's triangles against the
+    neighbour (d . n >= 0 for the face's outward normals n).
+    """
+    cache = model.__dict__.setdefault("_insertion", {})
+    key = (row, col)
+    if key in cache:
+        return cache[key]
+    lat = model.cell_lattice(row, col)
+    bottom = lat[:, 0].reshape(-1, 3).mean(0)
+    top = lat[:, -1].reshape(-1, 3).mean(0)
+    d = _unit(bottom - top)
+    v, f, tags = model.cell_body(row, col)
+    normals = _triangle_normals(v, f)
+    me = (row, col)
+    constraints = []
+    for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN)):
+        nb = model.neighbour(row, col, side)
+        if nb is not None and nb != me and placed_before(model, nb, me):
+            constraints.append(normals[tags == tag])
+    if constraints:
+        nrm = np.concatenate(constraints)
+        for _ in range(200):
+            dots = nrm @ d
+            k = int(np.argmin(dots))
+            if dots[k] >= -1e-12:
+                break
+            d = _unit(d + (-dots[k] + 1e-9) * nrm[k])
+        if (nrm @ d).min() < -1e-9:
+            raise GeometryError(
+                unit_id(row, col),
+                "no straight insertion direction avoids the units already placed "
+                f"(worst face conflict {-(nrm @ d).min():.3g}); use more columns or rows",
+            )
+    cache[key] = d
+    return d
+
+
+@dataclass(frozen=True)
+class Joint:
+    """Tab and notch of one joint, in millimetres."""
+
+    side: str                 # "right" or "top" (side of the owner)
+    owner: tuple[int, int]
+    receiver: tuple[int, int]
+    tab: np.ndarray           # (A, B, 2, 3) lattice of the tab block
+    notch: np.ndarray         # (A, B, 2, 3) lattice of the grown tab (before sweeping)
+    sweep: np.ndarray         # unit vector: direction of the notch sweep
+    sweep_length: float
+
+
+def _axes(side):
+    # returns function mapping (a, b) -> (u, v)
+    if side == "right":
+        return lambda a, b: (b, a)
+    return lambda a, b: (a, b)
+
+
+def _sections_needed(points, span_len, target):
+    """Segments so that the chord sag along the edge stays below target."""
+    d2 = points[2:] - 2 * points[1:-1] + points[:-2]
+    h = 1.0 / (len(points) - 1)
+    acc = np.linalg.norm(d2, axis=-1).max() / h**2  # per unit parameter^2 of the sampled span
+    need = np.sqrt(acc / (8.0 * max(target, 1e-9)))
+    return int(np.clip(np.ceil(need), 1, MAX_SECTIONS))
+
+
+def joint(model, side: str, row: int, col: int) -> Joint:
+    """The joint on ``side`` ("right" or "top") of unit (row, col); cached per model."""
+    cache = model.__dict__.setdefault("_joints", {})
+    key = (side, row, col)
+    if key in cache:
+        return cache[key]
+    g = model.grid
+    shell = model.shell
+    T = model.thickness
+    conn = model.design.connectors
+    tol = conn.tolerance
+    owner = (row, col)
+    receiver = model.neighbour(row, col, "right" if side == "right" else "above")
+    if receiver is None:
+        raise ValueError("no neighbour on that side")
+    if side == "right":
+        bk = g.u[col + 1]
+        a_lo, a_hi = g.v[row], g.v[row + 1]
+    else:
+        bk = g.v[row + 1]
+        a_lo, a_hi = g.u[col], g.u[col + 1]
+    uv = _axes(side)
+    t0 = 0.5 * (1.0 - conn.depth) * T
+    t1 = 0.5 * (1.0 + conn.depth) * T
+
+    # middle `span` of the edge by arc length, at mid-thickness
+    a_s = np.linspace(a_lo, a_hi, 65)
+    u, v = uv(a_s, np.full_like(a_s, bk))
+    mid = shell.points(u, v, 0.5 * T)
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mid, axis=0), axis=1))])
+    f0, f1 = 0.5 * (1 - conn.span), 0.5 * (1 + conn.span)
+    a0, a1 = np.interp([f0 * cum[-1], f1 * cum[-1]], cum, a_s)
+
+    # sections along the edge
+    target = max(0.02 * tol, 1e-3)
+    a_fine = np.linspace(a0, a1, 33)
+    u, v = uv(a_fine, np.full_like(a_fine, bk))
+    na = max(_sections_needed(shell.points(u, v, t0), a1 - a0, target),
+             _sections_needed(shell.points(u, v, t1), a1 - a0, target))
+    a = np.linspace(a0, a1, na + 1)
+    tt = np.array([t0, t1])
+
+    p = protrusion(model)
+    r = tab_root(model)
+    A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
+    u, v = uv(A, np.full_like(A, bk))
+    gu, gv = shell.gradient_norms(u, v, Tt)
+    gb = gu if side == "right" else gv
+    b_end = bk + p * gb
+    b_root = bk - r * gb
+    # across-edge lattice: root and end only; no lattice line on the interface,
+    # where it would nearly coincide with the body's facets and leave slivers
+    bl = np.stack([b_root, b_end], axis=1)  # (na+1, 2, 2)
+    Aa = np.broadcast_to(A[:, None, :], bl.shape)
+    Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
+    u, v = uv(Aa, bl)
+    tab = shell.points(u, v, Tb)  # (na+1, 3, 2, 3)
+
+    # grown tab: each vertex moved by tol in metric terms, gradients at the vertex
+    gu, gv = shell.gradient_norms(u, v, Tb)
+    ga, gbv = (gv, gu) if side == "right" else (gu, gv)
+    an = Aa.copy()
+    an[0] -= tol * ga[0]
+    an[-1] += tol * ga[-1]
+    bn = bl.copy()
+    bn[:, 0] = bk - r * gbv[:, 0]            # mouth overcut into the owner's side
+    bn[:, 1] = bl[:, 1] + tol * gbv[:, 1]
+    tn = Tb.copy()
+    tn[..., 0] -= tol
+    tn[..., 1] += tol
+    u, v = uv(an, bn)
+    notch = shell.points(u, v, tn)
+
+    # sweep direction
+    if placed_before(model, owner, receiver):
+        sweep = insertion_direction(model, *receiver)
+    else:
+        sweep = -insertion_direction(model, *owner)
+    lat = model.cell_lattice(*receiver)
+    ext = lat.reshape(-1, 3)
+    length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
+    j = Joint(side, owner, receiver, tab, notch, sweep, length)
+    cache[key] = j
+    return j
+
+
+def tab_manifold(j: Joint):
+    from manifold3d import Manifold, Mesh64
+
+    from .block import block_mesh
+
+    v, f, _ = block_mesh(j.tab)
+    m = Manifold(Mesh64(vert_properties=np.array(v), tri_verts=np.array(f, dtype=np.uint64)))
+    return m
+
+
+def notch_pieces(j: Joint):
+    """Convex pieces whose union is the swept notch."""
+    from manifold3d import Manifold
+
+    shift = j.sweep * j.sweep_length
+    pieces = []
+    for i in range(j.notch.shape[0] - 1):
+        pts = j.notch[i:i + 2].reshape(-1, 3)
+        pieces.append(Manifold.hull_points(np.concatenate([pts, pts + shift])))
+    return pieces

@@ -1,0 +1,70 @@
+"""Engraved labels: glyph outlines from the DejaVu font that ships inside matplotlib.
+
+No font is downloaded at run time; outlines are cached per label text.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+_FONT = None
+
+
+def _font():
+    global _FONT
+    if _FONT is None:
+        from matplotlib.font_manager import FontProperties
+
+        _FONT = FontProperties(family="DejaVu Sans", weight="bold")
+    return _FONT
+
+
+@lru_cache(maxsize=8192)
+def text_outline(text: str):
+    """Closed glyph contours of ``text`` at unit font size.
+
+    Returns
+    -------
+    polygons : tuple of (k, 2) float arrays (even-odd fill gives the glyphs)
+    bbox : (x0, y0, x1, y1)
+    """
+    from matplotlib.textpath import TextPath
+
+    polys = []
+    x = 0.0
+    # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES): lay out per word.
+    for word in text.split(" "):
+        if word:
+            path = TextPath((x, 0.0), word, size=1.0, prop=_font())
+            for p in path.to_polygons():
+                p = np.asarray(p, dtype=float)
+                if len(p) > 1 and np.allclose(p[0], p[-1]):
+                    p = p[:-1]
+                if len(p) >= 3:
+                    polys.append(p)
+            x = path.get_extents().x1
+        x += 0.35
+    if not polys:
+        raise ValueError("empty label")
+    allp = np.concatenate(polys)
+    x0, y0 = allp.min(0)
+    x1, y1 = allp.max(0)
+    return tuple(polys), (float(x0), float(y0), float(x1), float(y1))
+
+
+def fit_label(text: str, width: float, height: float, min_height: float):
+    """Scale and centre the label to fit a width x height box (mm).
+
+    Returns (polygons in mm centred on the origin, text height) or None when
+    the text would be smaller than ``min_height``.
+    """
+    polys, (x0, y0, x1, y1) = text_outline(text)
+    tw, th = x1 - x0, y1 - y0
+    scale = min(0.8 * height / th, 0.85 * width / tw)
+    if scale * th < min_height:
+        return None
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    out = [np.ascontiguousarray((p - (cx, cy)) * scale) for p in polys]
+    return out, scale * th

@@ -1,0 +1,45 @@
+"""Shell coordinates: X(u, v, t) = S(u, v) + sign * t * N(u, v).
+
+Every solid of a unit (body, tab, notch, pocket, label) is a box in these
+coordinates, so it follows the curvature of the surface in every direction.
+Metric lengths are turned into parameter steps with the gradient norms of u
+and v at the point in question: a face offset by ``d * |grad u|`` in u lies
+``d`` millimetres away (to first order), even on a skewed parameterisation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_H = 1e-6
+
+
+class Shell:
+    """The solid coordinate map of a design surface offset to a thickness."""
+
+    def __init__(self, surface, sign: float, thickness: float):
+        self.surface = surface
+        self.sign = float(sign)
+        self.thickness = float(thickness)
+
+    def points(self, u, v, t) -> np.ndarray:
+        """X(u, v, t) for broadcastable arrays -> (..., 3)."""
+        u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
+        s, _, _, n = self.surface.frame(u, v)
+        return s + (self.sign * t)[..., None] * n
+
+    def gradient_norms(self, u, v, t):
+        """(|grad u|, |grad v|) at X(u, v, t): parameter change per millimetre across u / v faces."""
+        u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
+        _, su, sv, _ = self.surface.frame(u, v)
+        nu = (self.surface.normal(u + _H, v) - self.surface.normal(u - _H, v)) / (2 * _H)
+        nv = (self.surface.normal(u, v + _H) - self.surface.normal(u, v - _H)) / (2 * _H)
+        st = (self.sign * t)[..., None]
+        xu = su + st * nu
+        xv = sv + st * nv
+        guu = np.einsum("...i,...i->...", xu, xu)
+        gvv = np.einsum("...i,...i->...", xv, xv)
+        guv = np.einsum("...i,...i->...", xu, xv)
+        det = guu * gvv - guv * guv
+        det = np.where(det > 0, det, np.nan)
+        return np.sqrt(gvv / det), np.sqrt(guu / det)

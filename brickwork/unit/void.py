@@ -1,0 +1,106 @@
+"""The weight-reducing pocket in the back of a unit (thesis 3.4.8) and the label area.
+
+The pocket is a box in shell coordinates from the back face (t = thickness,
+plus an overcut) down to ``(1 - void_depth) x thickness``. Its border is inset
+from every side of the cell by ``void_ratio`` x that side's length (thesis:
+length / 4), and never less than what keeps ``min_wall`` of material to the
+tab roots and the notches on that side. Metric insets become parameter steps
+with the largest gradient over the cell (the slowest surface speed), so
+uneven parameterisations never shrink a wall.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import DesignError
+from ..typology import unit_id
+from .connectors import protrusion, tab_root
+
+
+@dataclass(frozen=True)
+class Pocket:
+    u0: float
+    u1: float
+    v0: float
+    v1: float
+    t_floor: float       # t of the pocket floor (or of the back face when there is no void)
+    t_top: float         # t of the pocket top (beyond the back face)
+    width: float         # mm, along u at the floor
+    height: float        # mm, along v at the floor
+
+
+def _edge_length(model, row, col, along_u):
+    lat = model.cell_lattice(row, col)
+    if along_u:
+        e = lat[:, [0, -1], 1]  # bottom and top edges on the back face
+        return float(np.linalg.norm(np.diff(e, axis=0), axis=-1).sum(0).mean())
+    e = lat[[0, -1], :, 1]
+    return float(np.linalg.norm(np.diff(e, axis=1), axis=-1).sum(1).mean())
+
+
+def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
+    """Parameter box of the pocket (void=True) or of the label area on the back face."""
+    g = model.grid
+    d = model.design
+    T = model.thickness
+    tol = d.connectors.tolerance
+    wall = d.min_wall
+    p = protrusion(model)
+    r = tab_root(model)
+    u0, u1 = g.u[col], g.u[col + 1]
+    v0, v1 = g.v[row], g.v[row + 1]
+    width = _edge_length(model, row, col, True)
+    height = _edge_length(model, row, col, False)
+    notch_in = p + tol + wall
+    root_in = r + wall
+    need = {
+        "left": notch_in if has["left"] else wall,
+        "right": root_in if has["right"] else wall,
+        "bottom": notch_in if has["bottom"] else wall,
+        "top": root_in if has["top"] else wall,
+    }
+    ratio = d.unit.void_ratio if void else 0.0
+    inset = {
+        "left": max(ratio * width, need["left"]),
+        "right": max(ratio * width, need["right"]),
+        "bottom": max(ratio * height, need["bottom"]),
+        "top": max(ratio * height, need["top"]),
+    }
+    t_floor = (1.0 - d.unit.void_depth) * T if void else T
+    # slowest surface speed over the cell -> largest parameter step per mm
+    su = np.linspace(u0, u1, 5)
+    sv = np.linspace(v0, v1, 5)
+    U, V = np.meshgrid(su, sv, indexing="ij")
+    gmax_u, gmax_v = 0.0, 0.0
+    for t in (t_floor, T):
+        gu, gv = model.shell.gradient_norms(U, V, np.full_like(U, t))
+        gmax_u = max(gmax_u, float(np.nanmax(gu)))
+        gmax_v = max(gmax_v, float(np.nanmax(gv)))
+    pu0 = u0 + inset["left"] * gmax_u
+    pu1 = u1 - inset["right"] * gmax_u
+    pv0 = v0 + inset["bottom"] * gmax_v
+    pv1 = v1 - inset["top"] * gmax_v
+    w = width - inset["left"] - inset["right"]
+    h = height - inset["bottom"] - inset["top"]
+    if void and (pu1 <= pu0 or pv1 <= pv0 or min(w, h) < 2 * wall):
+        raise DesignError(
+            "unit.void",
+            f"the pocket does not fit in unit {unit_id(row, col)} ({width:.1f} x {height:.1f} mm with "
+            f"tabs and notches needing {max(inset['left'], inset['right']):.1f} / "
+            f"{max(inset['bottom'], inset['top']):.1f} mm insets); set void = false, use fewer "
+            "rows/columns, or a smaller void_ratio",
+        )
+    top = T + max(0.1 * T, 5 * d.unit.chord_tolerance)
+    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0))
+
+
+def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
+    """(A, B, 2, 3) lattice of the pocket block, as dense as the cell's lattice."""
+    g = model.grid
+    m = int(g.col_index[col + 1] - g.col_index[col])
+    n = int(g.row_index[row + 1] - g.row_index[row])
+    U, V = np.meshgrid(np.linspace(pk.u0, pk.u1, m + 1), np.linspace(pk.v0, pk.v1, n + 1), indexing="ij")
+    return np.stack([model.shell.points(U, V, pk.t_floor), model.shell.points(U, V, pk.t_top)], axis=2)

@@ -1,0 +1,265 @@
+"""``brickwork check OUT``: re-read a written folder and verify every promise it makes.
+
+The check reads only the files (``manifest.json`` and ``units/*.stl``), plus the
+nominal cells rebuilt from the design recorded in the manifest. Each STL is
+read once; the families of checks then share the loaded meshes:
+
+1. ids       - manifest ids and ``units/*.stl`` files agree;
+2. solids    - each file is one closed, manifold, positive solid of the recorded volume;
+3. overlaps  - grid neighbours (including diagonals, wrapping on closed walls) do not intersect;
+4. tabs      - every tab has the connector tolerance as clearance to its notch (+-3 %);
+5. budget    - the volumes add up to the shell minus what was removed;
+6. bed       - every unit fits the printer bed in some orientation.
+
+All comparisons and figures are in millimetres, whatever ``length_unit`` the
+files were written in.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from brickwork import lengths
+from brickwork.errors import BrickworkError, OutputError
+from brickwork.export.manifest import read_manifest
+from brickwork.verify.bed import check_bed_fit
+from brickwork.verify.budget import check_budget
+from brickwork.verify.joints import check_overlaps, check_tab_clearance, grid_pairs
+from brickwork.verify.solids import load_units, check_solids, signed_volume, to_manifold
+
+CELL_INSET = 0.01  # fraction of the connector tolerance
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """Result of :func:`run_check`.
+
+    ok : bool
+        True when no check failed.
+    figures : dict
+        JSON-able measurements, one sub-dict per family ("ids", "solids",
+        "overlaps", "tabs", "budget", "bed") plus "length_unit", "units" and
+        "seconds"; each family's dict has its own "ok". Lengths in mm, volumes in mm^3.
+    failures : list of str
+        One line per failed check, prefixed with its family, naming the unit or joint.
+    """
+
+    ok: bool
+    figures: dict = field(default_factory=dict)
+    failures: list = field(default_factory=list)
+
+
+class NominalCells:
+    """Nominal cells rebuilt from the manifest's design, computed once each (mm)."""
+
+    def __init__(self, model, mm_per_unit: float):
+        self._model = model
+        self._mm_per_unit = mm_per_unit
+        self._mesh: dict = {}
+        self._manifold: dict = {}
+        self.failures: list[str] = []
+
+    def mesh(self, row: int, col: int):
+        key = (row, col)
+        if key not in self._mesh:
+            V, F = self._model.cell_mesh(row, col)
+            self._mesh[key] = (np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64))
+        return self._mesh[key]
+
+    def volume(self, row: int, col: int) -> float:
+        V, F = self.mesh(row, col)
+        return signed_volume(V, F)
+
+    def manifold(self, row: int, col: int, inset: float = 0.0):
+        """The cell as a Manifold (mm), moved ``inset`` mm inwards along its vertex normals;
+        None (and a failure recorded) when the cell is not a closed solid."""
+        from manifold3d import Error
+
+        key = (row, col, inset)
+        if key not in self._manifold:
+            V, F = self.mesh(row, col)
+            if inset:
+                V = V - inset * vertex_normals(V, F)
+            m = to_manifold(V, F)
+            if m.status() != Error.NoError:
+                self.failures.append(
+                    f"model: nominal cell (row {row}, column {col}) is not a closed solid ({m.status().name})"
+                )
+                m = None
+            self._manifold[key] = m
+        return self._manifold[key]
+
+
+def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals (n, 3) of a closed outward mesh."""
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    vn = np.zeros_like(V)
+    for k in range(3):
+        np.add.at(vn, F[:, k], fn)
+    length = np.linalg.norm(vn, axis=1)
+    length[length == 0] = 1.0
+    return vn / length[:, None]
+
+
+def _manifest_fields(manifest: dict, path: Path):
+    """The manifest values the check needs; OutputError naming the missing key."""
+
+    def get(d, *keys):
+        cur = d
+        for k in keys:
+            if not isinstance(cur, dict) or k not in cur:
+                raise OutputError(f"{path}: missing {'.'.join(keys)}")
+            cur = cur[k]
+        return cur
+
+    unit = manifest.get("length_unit", "mm")
+    try:
+        mm_per_unit = lengths.factor(unit)
+    except (KeyError, TypeError) as exc:
+        raise OutputError(f"{path}: unknown length_unit {unit!r}") from exc
+    grid = get(manifest, "grid")
+    rows, columns = int(get(grid, "rows")), int(get(grid, "columns"))
+    closed_u = bool(grid.get("closed_u", False))
+    tol = float(get(manifest, "design", "connectors", "tolerance"))
+    bed = get(manifest, "design", "printer", "bed")
+    totals = get(manifest, "totals")
+    for k in ("shell_volume", "removed_void", "removed_label", "notch_clearance"):
+        get(totals, k)
+    for i, u in enumerate(manifest["units"]):
+        for k in ("id", "row", "column", "file"):
+            if not isinstance(u, dict) or k not in u:
+                raise OutputError(f"{path}: units[{i}] has no {k!r}")
+    return unit, mm_per_unit, rows, columns, closed_u, tol, bed, totals
+
+
+def check_ids(out_dir: Path, manifest_units: list[dict]):
+    """Manifest ids vs ``units/*.stl`` stems, and each unit's "file" exists."""
+    failures: list[str] = []
+    ids = [u["id"] for u in manifest_units]
+    dup = sorted(i for i, n in Counter(ids).items() if n > 1)
+    for d in dup:
+        failures.append(f"ids: {d} appears more than once in the manifest")
+    stems = {p.stem for p in (out_dir / "units").glob("*.stl")}
+    missing = sorted(set(ids) - stems)
+    extra = sorted(stems - set(ids))
+    for m in missing:
+        failures.append(f"ids: {m} is in the manifest but units/{m}.stl is missing")
+    for e in extra:
+        failures.append(f"ids: units/{e}.stl is not in the manifest")
+    for u in manifest_units:
+        if not (out_dir / u["file"]).is_file() and u["id"] not in missing:
+            failures.append(f"ids: {u['id']}: its file {u['file']} does not exist")
+    figures = {"ids_match": not missing and not extra and not dup, "missing": missing,
+               "extra": extra, "duplicates": dup}
+    return figures, failures
+
+
+def _rebuild_model(manifest: dict):
+    from brickwork import model as model_module
+
+    return model_module.Model.from_manifest(manifest)
+
+
+def run_check(out_dir, progress: bool = False) -> CheckReport:
+    """Check a written output folder.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The folder ``brickwork build`` wrote (holds ``manifest.json`` and ``units/``).
+    progress : bool
+        Show tqdm progress bars on stderr.
+
+    Raises
+    ------
+    OutputError
+        When the folder or its manifest cannot be read (the CLI exits with 2).
+    """
+    t0 = time.perf_counter()
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise OutputError(f"{out_dir} is not a folder")
+    mpath = out_dir / "manifest.json"
+    manifest = read_manifest(mpath)
+    unit, f, rows, columns, closed_u, tol, bed, totals = _manifest_fields(manifest, mpath)
+    munits = manifest["units"]
+
+    failures: list[str] = []
+    figures: dict = {"length_unit": unit, "units": len(munits)}
+
+    def add(family, fig, fail):
+        figures[family] = {**fig, "ok": not fail}
+        failures.extend(fail)
+
+    add("ids", *check_ids(out_dir, munits))
+
+    units = load_units(out_dir, munits, f, progress)
+    add("solids", *check_solids(units, f, progress))
+
+    cells_by_rc = {(u.row, u.column): u.id for u in units.values()}
+    pairs = grid_pairs(cells_by_rc, rows, columns, closed_u)
+    add("overlaps", *check_overlaps(units, pairs, progress))
+
+    cells = None
+    try:
+        cells = NominalCells(_rebuild_model(manifest), f)
+    except BrickworkError as exc:
+        failures.append(f"model: cannot rebuild the nominal cells from the manifest's design: {exc}")
+
+    if cells is not None:
+        # The receiving cell is inset by 1 % of the tolerance: A and B's cell share a
+        # face, and manifold3d may keep a zero-volume sheet of A on a shared face
+        # (symbolic perturbation), which would touch B and read as zero clearance.
+        # The inset trims only the tab root; the clearance is measured at the tab's
+        # sides and tip, which lie away from the cell boundary.
+        inset = CELL_INSET * tol
+
+        def receiving_cell(row, col):
+            return cells.manifold(row, col, inset)
+
+        fig, fail = check_tab_clearance(units, receiving_cell, tol, progress)
+    else:
+        fig, fail = {"joints_checked": 0, "failing_joints": []}, []
+    add("tabs", fig, fail)
+
+    nominal_shell = None
+    if cells is not None:
+        from tqdm import tqdm
+
+        grid = [(r, c) for r in range(rows) for c in range(columns)]
+        nominal_shell = sum(
+            cells.volume(r, c)
+            for r, c in tqdm(grid, desc="nominal cells", unit="cell", disable=not progress)
+        )
+    add("budget", *check_budget(units, totals, f, nominal_shell))
+    if cells is not None:
+        failures += cells.failures
+
+    add("bed", *check_bed_fit(units, bed, progress))
+
+    figures["seconds"] = round(time.perf_counter() - t0, 3)
+    return CheckReport(ok=not failures, figures=_plain(figures), failures=failures)
+
+
+def _plain(obj):
+    """Figures as plain JSON types (numpy scalars -> Python, inf/nan -> None)."""
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return x if np.isfinite(x) else None
+    return obj
+
+
+__all__ = ["CheckReport", "run_check", "check_ids", "NominalCells"]

@@ -15,7 +15,7 @@ from ..errors import DesignError, GeometryError
 from ..lengths import factor
 from ..typology import typology, unit_id
 from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, signed_volume
-from .connectors import insertion_direction, joint, notch_pieces
+from .connectors import insertion_direction, joint, notch_pieces, protrusion, tab_root
 from .label import fit_label
 from .void import pocket_lattice, pocket_region
 
@@ -152,8 +152,29 @@ def _closed_manifold(f):
     return bool(np.isin(rkey, uniq).all())
 
 
+# Overlaps of the notch pieces tried in turn: with some, the boolean of
+# nearly coplanar pieces pinches an edge (two sheets of the surface meet), which
+# no STL reader can tell from a hole. The same sequence is tried on every
+# machine, so the result stays deterministic.
+_REACHES = (0.02, 0.05, 0.0, 0.1, 0.2, 0.35)
+
+
+class _Pinched(Exception):
+    pass
+
+
 def build_unit(model, row: int, col: int) -> UnitResult:
     """Build, check and round the unit at (row, col)."""
+    for reach in _REACHES:
+        try:
+            return _build_unit(model, row, col, reach)
+        except _Pinched:
+            continue
+    raise GeometryError(unit_id(row, col), "the mesh stays pinched (not closed after float32 rounding) "
+                                           "whatever the notch construction; try other rows/columns")
+
+
+def _build_unit(model, row: int, col: int, reach: float) -> UnitResult:
     g = model.grid
     d = model.design
     name = unit_id(row, col)
@@ -173,19 +194,18 @@ def build_unit(model, row: int, col: int) -> UnitResult:
         adds.append(_manifold(tv, tf, name, f"{side} tab"))
         tabs.append((side, unit_id(*nb)))
         # the part of the tab beyond the interface (between the root and end levels)
-        tab_volume += signed_volume(tv, tf) * (d.connectors.protrusion * model.thickness) / (
-            d.connectors.protrusion * model.thickness + max(0.1 * model.thickness, 5 * d.unit.chord_tolerance))
+        tab_volume += signed_volume(tv, tf) * protrusion(model) / (protrusion(model) + tab_root(model))
 
     cuts = []
     has = {"left": False, "right": bool(any(s == "right" for s, _ in tabs)),
            "bottom": False, "top": bool(any(s == "top" for s, _ in tabs))}
     left = model.neighbour(row, col, "left")
     if left is not None and left != me:
-        cuts += notch_pieces(joint(model, "right", *left))
+        cuts += notch_pieces(joint(model, "right", *left), reach)
         has["left"] = True
     below = model.neighbour(row, col, "below")
     if below is not None:
-        cuts += notch_pieces(joint(model, "top", *below))
+        cuts += notch_pieces(joint(model, "top", *below), reach)
         has["bottom"] = True
 
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
@@ -209,12 +229,22 @@ def build_unit(model, row: int, col: int) -> UnitResult:
     vol_final = solid.volume()
     if vol_final <= 0:
         raise GeometryError(name, "the unit has no volume left")
-    parts = len(solid.decompose())
-    if parts != 1:
-        raise GeometryError(name, f"the unit fell apart into {parts} pieces (a notch, pocket or label cut through it)")
+    parts = solid.decompose()
+    if len(parts) != 1:
+        # Booleans of pieces that meet on a common face can leave zero-volume
+        # sheets; those are no material and are dropped. Anything with volume is
+        # a real second piece: the unit was cut through.
+        vols = np.array([abs(q.volume()) for q in parts])
+        k = int(np.argmax(vols))
+        if vols.sum() - vols[k] > 1e-9 * vols[k]:
+            raise GeometryError(name, f"the unit fell apart into {len(parts)} pieces "
+                                      "(a notch, pocket or label cut through it)")
+        solid = parts[k]
 
     out = solid.to_mesh64()
     v64 = np.array(out.vert_properties, dtype=np.float64)[:, :3]
+    if len(np.unique(v64, axis=0)) != len(v64):
+        raise _Pinched()  # two sheets of the surface touch: not a clean solid
     fo = np.array(out.tri_verts, dtype=np.int64)
     face_id = np.asarray(out.face_id, dtype=np.int64)
     tri_src = np.where(face_id >= _BODY_FACE, face_id - _BODY_FACE, -1)
@@ -228,7 +258,7 @@ def build_unit(model, row: int, col: int) -> UnitResult:
     ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
     f32 = f32[ok]
     if not _closed_manifold(f32):
-        raise GeometryError(name, "the mesh is not closed after float32 rounding")
+        raise _Pinched()
     v_final = np.ascontiguousarray(uniq, dtype=np.float32)
     vol_out = signed_volume(v_final.astype(np.float64), f32)
     dirn = insertion_direction(model, row, col)

@@ -30,20 +30,79 @@ from __future__ import annotations
 from dataclasses import dataclass
 import numpy as np
 
-from ..errors import GeometryError
+from ..errors import DesignError, GeometryError
 from ..typology import unit_id
 from .block import A_MAX, A_MIN, B_MIN
 
 MAX_SECTIONS = 24
 
 
+def cell_sizes(model):
+    """(smallest cell length along u, smallest height along v) in mm, over all cells and both faces."""
+    inner, outer = model.inner, model.outer
+    g = model.grid
+    lengths, heights = [], []
+    for pts in (inner, outer):
+        du = np.linalg.norm(np.diff(pts, axis=0), axis=-1)  # (nu-1, nv)
+        dv = np.linalg.norm(np.diff(pts, axis=1), axis=-1)  # (nu, nv-1)
+        cu = np.add.reduceat(du, g.col_index[:-1], axis=0)  # (columns, nv)
+        cv = np.add.reduceat(dv, g.row_index[:-1], axis=1)  # (nu, rows)
+        lengths.append(cu.min())
+        heights.append(cv.min())
+    return float(min(lengths)), float(min(heights))
+
+
+def connector_sizes(model):
+    """(protrusion, root) in mm for the whole model; cached.
+
+    The protrusion is ``connectors.protrusion x thickness`` unless the
+    smallest cell cannot hold it: the notch a tab leaves must keep
+    ``min_wall`` to the notch under the unit and to the roots of the unit's own
+    tabs, so the protrusion is reduced to what the smallest cell allows (and
+    the build says so). Below a tenth of the thickness the design is refused.
+    """
+    cached = model.__dict__.get("_connector_sizes")
+    if cached is not None:
+        return cached
+    d = model.design
+    T = model.thickness
+    tol = d.connectors.tolerance
+    wall = d.min_wall
+    span = d.connectors.span
+    L, H = cell_sizes(model)
+    side = 0.5 * (1.0 - span)
+    root = max(0.1 * T, 5.0 * d.unit.chord_tolerance)
+    root = min(root, max(0.5 * (side * min(L, H) - tol - wall), 0.25 * T * 0.1))
+    wanted = d.connectors.protrusion * T
+    limits = {"wanted": wanted}
+    if model.grid.columns > 1 and model.grid.rows > 1:
+        limits["groove beside the notch below"] = side * L - 2 * tol - wall
+    limits["across the unit"] = min(L, H) - tol - root - wall
+    p = min(limits.values())
+    floor = 0.1 * T
+    if p < floor:
+        raise DesignError(
+            "grid",
+            f"the smallest unit ({L:.1f} x {H:.1f} mm) leaves tabs only {max(p, 0):.2f} mm long "
+            f"(at least {floor:.2f} mm = 0.1 x thickness needed, with tolerance {tol:.3f} mm and "
+            f"min wall {wall:.2f} mm); use fewer rows/columns or a thinner unit",
+        )
+    model.__dict__["_connector_sizes"] = (p, root)
+    if p < wanted - 1e-9:
+        model.__dict__.setdefault("_notes", []).append(
+            f"tab protrusion reduced from {wanted:.2f} mm to {p:.2f} mm to fit the smallest unit "
+            f"({L:.1f} x {H:.1f} mm)")
+    return p, root
+
+
 def tab_root(model) -> float:
     """Overcut of tabs into the owner and of notch mouths into the owner's side (mm)."""
-    return max(0.1 * model.thickness, 5.0 * model.design.unit.chord_tolerance)
+    return connector_sizes(model)[1]
 
 
 def protrusion(model) -> float:
-    return model.design.connectors.protrusion * model.thickness
+    """Length of a tab beyond its interface (mm)."""
+    return connector_sizes(model)[0]
 
 
 def _unit(v):
@@ -228,13 +287,24 @@ def tab_manifold(j: Joint):
     return m
 
 
-def notch_pieces(j: Joint):
-    """Convex pieces whose union is the swept notch."""
+def notch_pieces(j: Joint, reach: float = 0.02):
+    """Convex pieces whose union is the swept notch.
+
+    Each piece reaches ``reach`` (a fraction of a section step) into the next
+    one, so neighbouring pieces overlap instead of merely sharing a face.
+    """
     from manifold3d import Manifold
 
     shift = j.sweep * j.sweep_length
+    sec = j.notch
     pieces = []
-    for i in range(j.notch.shape[0] - 1):
-        pts = j.notch[i:i + 2].reshape(-1, 3)
+    n = sec.shape[0]
+    for i in range(n - 1):
+        hi = sec[i + 1]
+        if i + 2 < n:
+            # reach 2 % into the next piece: pieces that merely share a (twisted)
+            # face leave pinched edges and zero-volume sheets in the difference
+            hi = hi + reach * (sec[i + 2] - sec[i + 1])
+        pts = np.concatenate([sec[i].reshape(-1, 3), hi.reshape(-1, 3)])
         pieces.append(Manifold.hull_points(np.concatenate([pts, pts + shift])))
     return pieces

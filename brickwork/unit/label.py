@@ -57,14 +57,21 @@ def text_outline(text: str):
 def fit_label(text: str, width: float, height: float, min_height: float):
     """Scale and centre the label to fit a width x height box (mm).
 
+    The text runs along the width, or turned a quarter (reading upwards) when
+    that lets it be larger, as on tall, narrow units.
+
     Returns (polygons in mm centred on the origin, text height) or None when
     the text would be smaller than ``min_height``.
     """
     polys, (x0, y0, x1, y1) = text_outline(text)
     tw, th = x1 - x0, y1 - y0
-    scale = min(0.8 * height / th, 0.85 * width / tw)
+    along = min(0.8 * height / th, 0.85 * width / tw)
+    turned = min(0.8 * width / th, 0.85 * height / tw)
+    scale = max(along, turned)
     if scale * th < min_height:
         return None
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    out = [np.ascontiguousarray((p - (cx, cy)) * scale) for p in polys]
-    return out, scale * th
+    out = [(p - (cx, cy)) * scale for p in polys]
+    if turned > along:
+        out = [np.stack([-q[:, 1], q[:, 0]], axis=1) for q in out]
+    return [np.ascontiguousarray(q) for q in out], scale * th

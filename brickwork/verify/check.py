@@ -206,10 +206,12 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
     add("overlaps", *check_overlaps(units, pairs, progress))
 
     cells = None
+    model_error = None
     try:
         cells = NominalCells(_rebuild_model(manifest), f)
     except BrickworkError as exc:
-        failures.append(f"model: cannot rebuild the nominal cells from the manifest's design: {exc}")
+        model_error = f"cannot rebuild the nominal cells from the manifest's design: {exc}"
+        failures.append(f"model: {model_error}")
 
     if cells is not None:
         # The receiving cell is inset by 1 % of the tolerance: A and B's cell share a
@@ -224,7 +226,7 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
 
         fig, fail = check_tab_clearance(units, receiving_cell, tol, progress)
     else:
-        fig, fail = {"joints_checked": 0, "failing_joints": []}, []
+        fig, fail = {"joints_checked": 0, "failing_joints": []}, [f"tabs: not checked ({model_error})"]
     add("tabs", fig, fail)
 
     nominal_shell = None

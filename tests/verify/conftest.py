@@ -10,7 +10,6 @@ installs with monkeypatch.
 
 from __future__ import annotations
 
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 

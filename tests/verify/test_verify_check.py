@@ -160,3 +160,40 @@ def test_grid_pairs_diagonals_and_wrap():
     assert len(closed) == 6 + 3 + 6
     two = grid_pairs({(0, 0): "a", (0, 1): "b"}, 1, 2, closed_u=True)
     assert two == [("a", "b")]                       # wrap does not count the same pair twice
+
+
+def test_model_that_cannot_be_rebuilt_is_a_failure(make_out, tmp_path, monkeypatch):
+    from brickwork.errors import DesignError
+
+    out = make_out(tmp_path / "out")
+
+    class Broken:
+        @classmethod
+        def from_manifest(cls, manifest):
+            raise DesignError("form.kind", "unknown kind 'blob'")
+
+    import brickwork.model
+
+    monkeypatch.setattr(brickwork.model, "Model", Broken, raising=False)
+    rep = run_check(out.path)
+    assert not rep.ok
+    assert rep.figures["tabs"]["ok"] is False and rep.figures["solids"]["ok"] is True
+    assert any(f.startswith("model:") and "form.kind" in f for f in rep.failures)
+    assert rep.figures["budget"]["shell_volume_recomputed"] is None
+
+
+def test_progress_bars_do_not_change_the_result(make_out, tmp_path):
+    out = make_out(tmp_path / "out", rows=2, columns=2)
+    a, b = run_check(out.path, progress=True), run_check(out.path)
+    assert a.ok and b.ok and a.failures == b.failures
+
+
+def test_recorded_tab_that_is_not_there_fails(make_out, tmp_path):
+    out = make_out(tmp_path / "out")
+    out.manifest["units"][1]["tabs"] = [{"side": "left", "into": "A1"}, {"side": "top", "into": "Q7"}]
+    write_manifest(out.path / "manifest.json", out.manifest)
+    rep = run_check(out.path)
+    fails = _fails(rep, "tabs")
+    assert any("A2->A1" in f and "no tab found" in f for f in fails)
+    assert any("A2->Q7" in f and "unknown unit" in f for f in fails)
+    assert rep.figures["tabs"]["failing_joints"] == ["A2->A1", "A2->Q7"]

@@ -20,7 +20,7 @@ from .label import fit_label
 from .void import pocket_lattice, pocket_region
 
 
-_BODY_FACE = 1 << 40
+_BODY_FACE = 1 << 30  # manifold keeps face ids as 32-bit integers
 
 
 @dataclass(frozen=True)

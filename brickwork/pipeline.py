@@ -1,0 +1,242 @@
+"""design -> surface -> grid -> units -> files, in parallel worker processes, atomically.
+
+The build writes into a temporary folder next to the output folder and swaps
+it into place only when every unit is built and written, so a failed or
+killed build leaves an existing output untouched. A stale temporary folder of
+a build that died is removed by the next build of the same output.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import shutil
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .errors import DesignError, OutputError
+from .lengths import factor
+from .typology import TYPOLOGIES, typology, unit_id
+
+BATCH = 16  # units per task: few enough for an even spread, many enough to amortise messaging
+
+
+@dataclass(frozen=True)
+class BuildReport:
+    units: int
+    typology_counts: dict
+    volume: float          # mm^3
+    seconds: float
+    out_dir: Path
+    notes: list = field(default_factory=list)
+
+
+_MODEL = None  # the model of the running build, inherited by forked workers
+
+
+def _build_batch(task):
+    """Worker: build and write a batch of units; returns their manifest entries."""
+    from .export.stl import write_stl
+    from .unit.builder import build_unit
+
+    units_dir, cells = task
+    out = []
+    for row, col in cells:
+        u = build_unit(_MODEL, row, col)
+        write_stl(Path(units_dir) / f"{u.id}.stl", u.vertices, u.faces)
+        out.append({
+            "id": u.id, "row": row, "column": col, "typology": u.typology,
+            "volume": u.volume, "bbox": [list(u.bbox[0]), list(u.bbox[1])],
+            "insertion_direction": list(u.insertion_direction),
+            "tabs": [{"side": s, "into": i} for s, i in u.tabs],
+            "removed": dict(u.removed), "tab_volume": u.tab_volume, "labelled": u.labelled,
+        })
+    return out
+
+
+def _validate(model):
+    """Checks that need the model (surface and grid) before any unit is built."""
+    from .surfaces import max_offset_thickness
+    from .unit.connectors import connector_sizes
+
+    limit = max_offset_thickness(model.surface, model.sign)
+    if model.thickness >= 0.9 * limit:
+        d = model.design
+        f = factor(d.units)
+        raise DesignError(
+            "unit.thickness",
+            f"{model.thickness / f:g} {d.units} is too thick for this surface: its tightest curvature "
+            f"radius toward the offset side is {limit / f:.4g} {d.units}, and the offset would fold onto "
+            f"itself; use a thickness below {0.9 * limit / f:.4g} {d.units} or set unit.flip",
+        )
+    connector_sizes(model)
+
+
+def _clean_stale(out_dir: Path):
+    """Remove temporary folders of earlier builds of out_dir whose process is gone."""
+    for p in out_dir.parent.glob(f".brickwork-tmp-{out_dir.name}-*"):
+        try:
+            pid = int(p.name.rsplit("-", 2)[-2])
+        except (ValueError, IndexError):
+            continue
+        alive = True
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            alive = False
+        except PermissionError:
+            pass
+        if not alive or pid == os.getpid():
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def _prepare(out_dir: Path) -> Path:
+    out_dir = Path(out_dir).absolute()
+    if out_dir.exists() and not out_dir.is_dir():
+        raise OutputError(f"output path {out_dir} is a file, not a folder; choose another -o")
+    try:
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        _clean_stale(out_dir)
+        tmp = out_dir.parent / f".brickwork-tmp-{out_dir.name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        (tmp / "units").mkdir(parents=True)
+    except OSError as e:
+        raise OutputError(f"cannot write the output folder {out_dir}: {e.strerror or e}") from None
+    return tmp
+
+
+def _swap(tmp: Path, out_dir: Path):
+    out_dir = Path(out_dir).absolute()
+    old = None
+    if out_dir.exists():
+        old = out_dir.parent / f".brickwork-tmp-{out_dir.name}-{os.getpid()}-old{uuid.uuid4().hex[:6]}"
+        os.replace(out_dir, old)
+    os.replace(tmp, out_dir)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def _neighbours(model, row, col):
+    out = {}
+    for side in ("left", "right", "below", "above"):
+        nb = model.neighbour(row, col, side)
+        out[side] = unit_id(*nb) if nb is not None and nb != (row, col) else None
+    return out
+
+
+def build(design, out_dir, workers: int | None = None, progress: bool = False) -> BuildReport:
+    """Build every unit of ``design`` into ``out_dir`` (see module docstring)."""
+    global _MODEL
+    from .design import design_to_dict
+    from .export.manifest import write_manifest
+    from .model import Model
+    from .unit.block import signed_volume
+    from .unit.connectors import connector_sizes
+
+    start = time.perf_counter()
+    model = Model(design)
+    _validate(model)
+    notes = list(design.notes)
+    src = getattr(model.surface, "source_unit", None)
+    if src is not None and src != design.units:
+        notes.append(f"the Rhino file's unit system ({src}) was used for the surface, not units = "
+                     f"{design.units!r}")
+    notes += model.__dict__.get("_notes", [])
+    g = model.grid
+    cells = [(r, c) for r in range(g.rows) for c in range(g.columns)]
+    tmp = _prepare(Path(out_dir))
+    try:
+        batches = [(str(tmp / "units"), cells[i:i + BATCH]) for i in range(0, len(cells), BATCH)]
+        workers = workers or os.cpu_count() or 1
+        workers = max(1, min(workers, len(batches)))
+        _MODEL = model
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(cells), unit="unit", desc="building", leave=False)
+        entries = []
+        try:
+            if workers == 1:
+                results = map(_build_batch, batches)
+                pool = None
+            else:
+                pool = mp.get_context("fork").Pool(workers)
+                results = pool.imap(_build_batch, batches)
+            for res in results:
+                entries.extend(res)
+                if bar is not None:
+                    bar.update(len(res))
+            if pool is not None:
+                pool.close()
+                pool.join()
+        finally:
+            if bar is not None:
+                bar.close()
+            if workers > 1 and pool is not None:
+                pool.terminate()
+            _MODEL = None
+        manifest = _manifest(model, design, entries, design_to_dict(design), signed_volume, connector_sizes)
+        write_manifest(tmp / "manifest.json", manifest)
+        _swap(tmp, Path(out_dir))
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    counts = {t: 0 for t in TYPOLOGIES}
+    for e in entries:
+        counts[e["typology"]] += 1
+    volume_mm3 = sum(e["volume"] for e in entries) * factor(design.output_units) ** 3
+    return BuildReport(len(entries), {k: v for k, v in counts.items() if v}, volume_mm3,
+                       time.perf_counter() - start, Path(out_dir), notes)
+
+
+def _manifest(model, design, entries, design_dict, signed_volume, connector_sizes):
+    g = model.grid
+    k3 = factor(design.output_units) ** 3
+    shell = 0.0
+    for r in range(g.rows):
+        for c in range(g.columns):
+            v, f = model.cell_mesh(r, c)
+            shell += signed_volume(v, f)
+    units = []
+    for e in sorted(entries, key=lambda e: model.order(e["row"], e["column"])):
+        r, c = e["row"], e["column"]
+        removed = e.pop("removed")
+        tab = e.pop("tab_volume")
+        e["removed"] = {"void": removed["void"] / k3, "label": removed["label"] / k3,
+                        "notch": removed["notch_clearance"] / k3}
+        e["tab_volume"] = tab / k3
+        e["removed"]["notch_clearance"] = e["removed"]["notch"]
+        e.update(file=f"units/{e['id']}.stl", neighbours=_neighbours(model, r, c), order=model.order(r, c))
+        assert e["typology"] == typology(r, c, g.rows, g.columns, g.closed_u)
+        units.append(e)
+    p, root = connector_sizes(model)
+    totals = {
+        "units": len(units),
+        "volume": sum(u["volume"] for u in units),
+        "shell_volume": shell / k3,
+        "removed_void": sum(u["removed"]["void"] for u in units),
+        "removed_label": sum(u["removed"]["label"] for u in units),
+        # notch material removed beyond the tab that fills it: clearances and insertion paths
+        "notch_clearance": sum(u["removed"]["notch"] for u in units) - sum(u["tab_volume"] for u in units),
+    }
+    ring = None
+    if g.closed_u:
+        ring = ("each row closes with its last unit: its right tab slides down into a groove that is "
+                "open at the top of the row's first unit")
+    return {
+        "brickwork_version": __version__,
+        "length_unit": design.output_units,
+        "design": design_dict,
+        "grid": {"rows": g.rows, "columns": g.columns, "closed_u": bool(g.closed_u),
+                 "u": [float(x) for x in g.u], "v": [float(x) for x in g.v]},
+        "connectors": {"protrusion_mm": p, "root_mm": root,
+                       "tolerance_mm": design.connectors.tolerance},
+        "assembly": {"order": "bottom row first, left to right", "ring_closure": ring},
+        "totals": totals,
+        "units": units,
+    }

@@ -32,6 +32,9 @@ class DesignError(BrickworkError, ValueError):
         self.message = message
         super().__init__(f"{key}: {message}" if key else message)
 
+    def __reduce__(self):  # picklable, so worker processes can report it
+        return (type(self), (self.key, self.message))
+
 
 class GeometryError(BrickworkError, RuntimeError):
     """A unit failed to build or failed a check; names the unit."""
@@ -42,6 +45,9 @@ class GeometryError(BrickworkError, RuntimeError):
         self.unit_id = unit_id
         self.message = message
         super().__init__(f"unit {unit_id}: {message}" if unit_id else message)
+
+    def __reduce__(self):  # picklable, so worker processes can report it
+        return (type(self), (self.unit_id, self.message))
 
 
 class OutputError(BrickworkError, OSError):

@@ -20,6 +20,7 @@ from .label import fit_label
 from .void import pocket_lattice, pocket_region
 
 
+_NOTCH_SIMPLIFY = 2.5e-3  # x tolerance
 _BODY_FACE = 1 << 30  # manifold keeps face ids as 32-bit integers
 
 
@@ -128,18 +129,24 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     c = body_v.astype(np.float32).astype(np.float64)[body_f[pair_t]]  # (k, 3, 3)
     n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    for _ in range(16):
+    for step in range(64):
         dist = np.einsum("ij,ij->i", v32[pair_v].astype(np.float64) - c[:, 0], n)
         bad = dist > 0
         if not bad.any():
             return v32
-        idx = pair_v[bad]
-        step_dir = -np.sign(n[bad])
+        # move each offending vertex against the sum of the normals of all the
+        # shared faces it lies on (inwards for each), one more ulp each round
+        idx = np.unique(pair_v[bad])
+        mine = np.isin(pair_v, idx)   # every face such a vertex lies on, not only the violated ones
+        push = np.zeros((len(idx), 3))
+        np.add.at(push, np.searchsorted(idx, pair_v[mine]), n[mine])
         cur = v32[idx]
-        target = np.where(step_dir > 0, np.float32(np.inf), np.float32(-np.inf)).astype(np.float32)
-        moved = np.where(step_dir != 0, np.nextafter(cur, target), cur)
+        target = np.where(push > 0, -np.inf, np.inf).astype(np.float32)
+        moved = cur
+        for _ in range(1 + step // 8):
+            moved = np.where(push != 0, np.nextafter(moved, target), moved)
         v32[idx] = moved
-    raise RuntimeError("float32 rounding could not keep a vertex inside its unit")
+    raise _Pinched()  # could not keep every vertex inside: retried with another construction
 
 
 def _closed_manifold(f):
@@ -152,11 +159,13 @@ def _closed_manifold(f):
     return bool(np.isin(rkey, uniq).all())
 
 
-# Overlaps of the notch pieces tried in turn: with some, the boolean of
-# nearly coplanar pieces pinches an edge (two sheets of the surface meet), which
-# no STL reader can tell from a hole. The same sequence is tried on every
-# machine, so the result stays deterministic.
-_REACHES = (0.02, 0.05, 0.0, 0.1, 0.2, 0.35)
+# Notch constructions tried in turn, as (overlap of the hull pieces, extra
+# growth as a fraction of the tolerance): with some, the boolean of nearly
+# coplanar pieces, or a notch corner landing exactly on a facet, pinches the
+# surface (two sheets meet), which no STL reader can tell from a hole. The
+# extra growth stays within 0.6 % of the tolerance, well inside the +-3 % the
+# check allows. The same sequence is tried everywhere: output stays deterministic.
+_ATTEMPTS = ((0.02, 0.0), (0.05, 0.0), (0.0, 0.0), (0.02, 1e-3), (0.1, 2e-3), (0.02, 4e-3), (0.2, 6e-3))
 
 
 class _Pinched(Exception):
@@ -165,16 +174,16 @@ class _Pinched(Exception):
 
 def build_unit(model, row: int, col: int) -> UnitResult:
     """Build, check and round the unit at (row, col)."""
-    for reach in _REACHES:
+    for reach, extra in _ATTEMPTS:
         try:
-            return _build_unit(model, row, col, reach)
+            return _build_unit(model, row, col, reach, extra)
         except _Pinched:
             continue
     raise GeometryError(unit_id(row, col), "the mesh stays pinched (not closed after float32 rounding) "
                                            "whatever the notch construction; try other rows/columns")
 
 
-def _build_unit(model, row: int, col: int, reach: float) -> UnitResult:
+def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitResult:
     g = model.grid
     d = model.design
     name = unit_id(row, col)
@@ -201,17 +210,23 @@ def _build_unit(model, row: int, col: int, reach: float) -> UnitResult:
            "bottom": False, "top": bool(any(s == "top" for s, _ in tabs))}
     left = model.neighbour(row, col, "left")
     if left is not None and left != me:
-        cuts += notch_pieces(joint(model, "right", *left), reach)
+        cuts += notch_pieces(joint(model, "right", *left), reach, extra)
         has["left"] = True
     below = model.neighbour(row, col, "below")
     if below is not None:
-        cuts += notch_pieces(joint(model, "top", *below), reach)
+        cuts += notch_pieces(joint(model, "top", *below), reach, extra)
         has["bottom"] = True
 
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
     vol_body_tabs = _check(solid, name, "adding the tabs").volume()
     if cuts:
-        solid = _check(Manifold.batch_boolean([solid] + cuts, OpType.Subtract), name, "cutting the notches")
+        # Merge the notch pieces first and drop the hair-thin edges where nearly
+        # coplanar pieces cross (moving the notch surface by < 1e-3 mm, 0.3 % of
+        # a 0.39 mm tolerance); left in, they end up as vertices a float32 STL
+        # cannot keep apart.
+        notch = _check(Manifold.batch_boolean(cuts, OpType.Add), name, "joining the notch pieces")
+        notch = notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance) if len(cuts) > 1 else notch
+        solid = _check(solid - notch, name, "cutting the notches")
     vol_notched = solid.volume()
 
     pk = pocket_region(model, row, col, has, d.unit.void)
@@ -243,8 +258,6 @@ def _build_unit(model, row: int, col: int, reach: float) -> UnitResult:
 
     out = solid.to_mesh64()
     v64 = np.array(out.vert_properties, dtype=np.float64)[:, :3]
-    if len(np.unique(v64, axis=0)) != len(v64):
-        raise _Pinched()  # two sheets of the surface touch: not a clean solid
     fo = np.array(out.tri_verts, dtype=np.int64)
     face_id = np.asarray(out.face_id, dtype=np.int64)
     tri_src = np.where(face_id >= _BODY_FACE, face_id - _BODY_FACE, -1)
@@ -258,6 +271,11 @@ def _build_unit(model, row: int, col: int, reach: float) -> UnitResult:
     ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
     f32 = f32[ok]
     if not _closed_manifold(f32):
+        raise _Pinched()
+    # what a reader of the STL gets must be one valid solid
+    check = Manifold(Mesh64(vert_properties=np.array(uniq, dtype=np.float64),
+                            tri_verts=np.array(f32, dtype=np.uint64)))
+    if check.status().name != "NoError" or len(check.decompose()) != 1:
         raise _Pinched()
     v_final = np.ascontiguousarray(uniq, dtype=np.float32)
     vol_out = signed_volume(v_final.astype(np.float64), f32)

@@ -11,9 +11,10 @@ Joint coordinates: ``a`` runs along the edge, ``b`` across the interface
 ``span`` of the edge (by arc length) and the middle ``depth`` of the
 thickness, protrudes ``protrusion x thickness`` into the receiver and is rooted
 into the owner by an overcut. The notch is the tab grown by the tolerance on
-every side (each vertex moved by ``tol x |grad|`` in parameter space, which is
-``tol`` millimetres), then swept along the straight path the tab travels
-relative to the receiver during assembly:
+every side (each vertex moved in 3D to lie ``tol`` from the plane of every tab
+face through it, so the grown faces stay parallel to the tab's on curved
+surfaces), then swept along the straight path the tab travels relative to the
+receiver during assembly:
 
 - receiver placed after the owner: it arrives along its insertion direction
   ``d``, so the notch is ``grown tab + s d`` for s >= 0;
@@ -173,6 +174,7 @@ class Joint:
     notch: np.ndarray         # (A, B, 2, 3) lattice of the grown tab (before sweeping)
     sweep: np.ndarray         # unit vector: direction of the notch sweep
     sweep_length: float
+    tolerance: float          # mm
 
 
 def _axes(side):
@@ -189,6 +191,43 @@ def _sections_needed(points, span_len, target):
     acc = np.linalg.norm(d2, axis=-1).max() / h**2  # per unit parameter^2 of the sampled span
     need = np.sqrt(acc / (8.0 * max(target, 1e-9)))
     return int(np.clip(np.ceil(need), 1, MAX_SECTIONS))
+
+
+def _grown(tab, tol):
+    """The tab lattice grown by ``tol`` mm on every face but the root.
+
+    Each vertex is moved in 3D so that it lies ``tol`` from the plane of every
+    tab face through it (the a faces only at the first and last section; the
+    root stays on the root face). The tab's faces are straight from root to
+    end across the interface and nearly planar between sections, so the grown
+    faces are parallel to the tab's and the gap is ``tol`` everywhere, also
+    where the surface curves across the edge (offsetting in parameters would
+    not keep the root-to-end chords parallel).
+    """
+    ea = np.gradient(tab, axis=0)                       # along the edge
+    eb = np.broadcast_to(tab[:, 1:2] - tab[:, 0:1], tab.shape)   # root -> end
+    et = np.broadcast_to(tab[:, :, 1:2] - tab[:, :, 0:1], tab.shape)  # t0 -> t1
+
+    def normal(x, y, ref):
+        n = np.cross(x, y)
+        n /= np.linalg.norm(n, axis=-1, keepdims=True)
+        return n * np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
+
+    na_ = normal(eb, et, ea)   # outward at the last section (minus at the first)
+    nb_ = normal(ea, et, eb)   # outward at the end
+    nt_ = normal(ea, eb, et)   # outward at t1 (minus at t0)
+    A = tab.shape[0]
+    sa = np.zeros(A); sa[0], sa[-1] = -1.0, 1.0
+    rows_a = np.where((sa != 0)[:, None, None, None], na_ * sa[:, None, None, None],
+                      ea / np.linalg.norm(ea, axis=-1, keepdims=True))
+    rhs_a = np.broadcast_to(np.where(sa != 0, tol, 0.0)[:, None, None], tab.shape[:3])
+    rows_b = nb_
+    rhs_b = np.broadcast_to(np.array([0.0, tol])[None, :, None], tab.shape[:3])
+    rows_t = nt_ * np.array([-1.0, 1.0])[None, None, :, None]
+    rhs_t = np.full(tab.shape[:3], tol)
+    M = np.stack([rows_a, rows_b, rows_t], axis=-2)          # (..., 3, 3)
+    rhs = np.stack([rhs_a, rhs_b, rhs_t], axis=-1)[..., None]
+    return tab + np.linalg.solve(M, rhs)[..., 0]
 
 
 def joint(model, side: str, row: int, col: int) -> Joint:
@@ -249,20 +288,7 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     u, v = uv(Aa, bl)
     tab = shell.points(u, v, Tb)  # (na+1, 3, 2, 3)
 
-    # grown tab: each vertex moved by tol in metric terms, gradients at the vertex
-    gu, gv = shell.gradient_norms(u, v, Tb)
-    ga, gbv = (gv, gu) if side == "right" else (gu, gv)
-    an = Aa.copy()
-    an[0] -= tol * ga[0]
-    an[-1] += tol * ga[-1]
-    bn = bl.copy()
-    bn[:, 0] = bk - r * gbv[:, 0]            # mouth overcut into the owner's side
-    bn[:, 1] = bl[:, 1] + tol * gbv[:, 1]
-    tn = Tb.copy()
-    tn[..., 0] -= tol
-    tn[..., 1] += tol
-    u, v = uv(an, bn)
-    notch = shell.points(u, v, tn)
+    notch = _grown(tab, tol)
 
     # sweep direction
     if placed_before(model, owner, receiver):
@@ -272,7 +298,7 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
-    j = Joint(side, owner, receiver, tab, notch, sweep, length)
+    j = Joint(side, owner, receiver, tab, notch, sweep, length, tol)
     cache[key] = j
     return j
 
@@ -287,16 +313,18 @@ def tab_manifold(j: Joint):
     return m
 
 
-def notch_pieces(j: Joint, reach: float = 0.02):
+def notch_pieces(j: Joint, reach: float = 0.02, extra: float = 0.0):
     """Convex pieces whose union is the swept notch.
 
     Each piece reaches ``reach`` (a fraction of a section step) into the next
     one, so neighbouring pieces overlap instead of merely sharing a face.
+    ``extra`` grows the notch by that fraction of the tolerance more (used to
+    step off an exact coincidence with the unit's facets).
     """
     from manifold3d import Manifold
 
     shift = j.sweep * j.sweep_length
-    sec = j.notch
+    sec = j.notch if extra == 0 else _grown(j.tab, j.tolerance * (1.0 + extra))
     pieces = []
     n = sec.shape[0]
     for i in range(n - 1):

@@ -129,23 +129,21 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     c = body_v.astype(np.float32).astype(np.float64)[body_f[pair_t]]  # (k, 3, 3)
     n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    for step in range(64):
+    for step in range(1, 33):
         dist = np.einsum("ij,ij->i", v32[pair_v].astype(np.float64) - c[:, 0], n)
         bad = dist > 0
         if not bad.any():
             return v32
-        # move each offending vertex against the sum of the normals of all the
-        # shared faces it lies on (inwards for each), one more ulp each round
+        # move each offending vertex inwards, against the mean normal of all the
+        # shared faces it lies on, by a growing number of float32 steps, then
+        # round to nearest (per-axis ulp steps would skew the direction)
         idx = np.unique(pair_v[bad])
-        mine = np.isin(pair_v, idx)   # every face such a vertex lies on, not only the violated ones
+        mine = np.isin(pair_v, idx)
         push = np.zeros((len(idx), 3))
         np.add.at(push, np.searchsorted(idx, pair_v[mine]), n[mine])
-        cur = v32[idx]
-        target = np.where(push > 0, -np.inf, np.inf).astype(np.float32)
-        moved = cur
-        for _ in range(1 + step // 8):
-            moved = np.where(push != 0, np.nextafter(moved, target), moved)
-        v32[idx] = moved
+        push /= np.linalg.norm(push, axis=1, keepdims=True)
+        ulp = np.spacing(np.abs(v64[idx]).max(axis=1).astype(np.float32)).astype(np.float64)
+        v32[idx] = (v64[idx] - push * (step * ulp)[:, None]).astype(np.float32)
     raise _Pinched()  # could not keep every vertex inside: retried with another construction
 
 

@@ -186,13 +186,17 @@ def child(units: int, workers: int) -> dict:
         design = load_design(path, {"max_units": max(units, 1)})
         sampler = PssSampler()
         sampler.start()
+        load0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
         t0 = time.perf_counter()
         report = build(design, tmp / "out", workers=workers, progress=False)
         wall = time.perf_counter() - t0
         sampler.stop()
+        load1 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
         stl_bytes = sum(p.stat().st_size for p in (tmp / "out" / "units").iterdir())
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+    ru_s, ru_c = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = ru_s.ru_utime + ru_s.ru_stime + ru_c.ru_utime + ru_c.ru_stime  # whole process tree, incl. imports
     main_mib = _maxrss_mib(resource.RUSAGE_SELF)
     worker_mib = _maxrss_mib(resource.RUSAGE_CHILDREN) if workers > 1 else 0.0
     return {
@@ -202,6 +206,8 @@ def child(units: int, workers: int) -> dict:
         "tree_mib": main_mib + workers * worker_mib if workers > 1 else main_mib,
         "pss_mib": sampler.peak_kib / 1024 if sampler.available else None,
         "stl_mib": stl_bytes / 2**20, "cpus": os.cpu_count(),
+        "cpu_s": cpu, "cpu_ms_per_unit": 1000 * cpu / max(report.units, 1),
+        "load_before": load0, "load_after": load1,
     }
 
 
@@ -217,7 +223,12 @@ def run_child(units: int, workers: int) -> dict:
         sys.stderr.write(proc.stdout + proc.stderr)
         raise SystemExit(f"benchmark build of {units} units with {workers} workers failed")
     res = json.loads(proc.stdout.strip().splitlines()[-1])
-    print(f" {time.perf_counter() - t0:.1f} s ({res['ups']:.1f} units/s)", flush=True)
+    load = res.get("load_before")
+    print(f" {time.perf_counter() - t0:.1f} s ({res['ups']:.1f} units/s, "
+          f"{res.get('cpu_ms_per_unit', float('nan')):.1f} CPU-ms/unit, "
+          f"load avg {load if load is None else round(load, 1)} -> "
+          f"{res.get('load_after') if res.get('load_after') is None else round(res['load_after'], 1)})",
+          flush=True)
     return res
 
 
@@ -247,6 +258,10 @@ def main(argv=None) -> int:
     ap.add_argument("--child", nargs=2, type=int, metavar=("UNITS", "WORKERS"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
+        import signal
+
+        # a killed benchmark still removes its temp folder (the finally in child())
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
         print(json.dumps(child(*a.child)))
         return 0
 
@@ -275,10 +290,14 @@ def main(argv=None) -> int:
     table([
         [w, r["units"], f"{r['seconds']:.1f}", f"{r['ups']:.1f}", f"{r['ups'] / base['ups']:.2f}",
          _mem(r["main_mib"]), _mem(r["worker_mib"]), _mem(r["tree_mib"]), _mem(r["pss_mib"]),
-         f"{r['stl_mib']:,.0f}"]
+         f"{r['stl_mib']:,.0f}", f"{r.get('cpu_ms_per_unit', float('nan')):.1f}",
+         f"{r.get('load_before') or 0:.1f}"]
         for w, r in ((w, results[(a.units, w)]) for w in workers)
     ], ["workers", "units", "wall s", "units/s", f"x vs {base['workers']}w", "main MiB",
-        "worker MiB", "tree MiB", "tree PSS MiB", "STL MiB"])
+        "worker MiB", "tree MiB", "tree PSS MiB", "STL MiB", "CPU ms/unit", "load"])
+    print("(CPU ms/unit: user + system CPU of the whole process tree per unit, imports and setup included;"
+          "\n it does not depend on other load. load: 1-min load average when the build started; above"
+          "\n the CPU count, other processes shared the cores and wall-clock figures are pessimistic.)")
     if len(workers) > 1 and (a.units, 1) in results and (a.units, 2) in results:
         r = results[(a.units, 2)]["ups"] / results[(a.units, 1)]["ups"]
         print(f"\nratio 2-worker / 1-worker throughput: {r:.2f}x (ideal 2.00x)")

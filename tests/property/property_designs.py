@@ -314,12 +314,15 @@ def _scale_form(form: dict, k: float) -> dict:
 
 
 @st.composite
-def designs(draw, form_strategy):
+def designs(draw, form_strategy, tolerance=None):
+    """A whole raw design around a form; ``tolerance`` (mm) fixes the connector tolerance."""
     form, (rows, cols), what = draw(form_strategy(), label="form")
     units = draw(st.sampled_from(["mm", "in"]), label="units")
     k = IN_MM if units == "in" else 1.0
     thickness = draw(st.floats(6.0, 25.0), label="thickness mm")
-    tolerance = draw(st.one_of(st.just(0.0), st.floats(0.0, 0.5)), label="tolerance mm")
+    if tolerance is None:
+        # strictly positive here: tolerance = 0 has its own test (see test_property_build.py)
+        tolerance = draw(st.floats(0.0, 0.5, exclude_min=True), label="tolerance mm")
     unit = {
         "thickness": _r(thickness / k, 6),
         "void": draw(st.booleans(), label="void"),

@@ -1,0 +1,229 @@
+"""Assembly check: every unit can slide into place along its recorded insertion direction.
+
+Units are placed in manifest ``order`` (bottom row first, left to right). Unit X
+arrives along the straight line recorded as its ``insertion_direction`` d, so on
+its way in it occupies ``X - s d`` for s > 0 (s = 0 is its final position). The
+check samples s and requires that no such copy penetrates any unit already
+placed (smaller ``order``) among X's grid neighbours: the eight surrounding
+cells, columns wrapping around on closed walls.
+
+Samples: s grows geometrically (factor 1.6) from 0.02 x the connector tolerance
+(just off the final position, where the tab is deepest in its notch and the
+faces shared with placed neighbours slide against each other) up to X's bounding
+box diagonal, plus evenly spaced samples up to twice the tab protrusion (the
+stretch where tabs travel inside their notches).
+
+A sample penetrates when the intersection volume exceeds 1e-9 x the smaller of
+the two unit volumes (the tolerance of the overlap check). All lengths in mm.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from brickwork.verify.solids import LoadedUnit
+
+PENETRATION_REL_TOL = 1e-9
+S_START = 0.02        # x the connector tolerance
+S_FACTOR = 1.6        # geometric growth of s
+LINEAR_SAMPLES = 8    # evenly spaced samples in (0, LINEAR_REACH x protrusion]
+LINEAR_REACH = 2.0
+# Translated bounding boxes that overlap by less than this (mm) cannot hold a
+# penetration worth reporting; the boolean is skipped for them.
+BOX_SLACK = 1e-6
+
+
+def insertion_samples(tolerance_mm: float, diagonal_mm: float, protrusion_mm: float | None) -> np.ndarray:
+    """Sorted distances s (mm) at which a unit is tested on its way in.
+
+    Geometric from ``0.02 x tolerance`` by a factor 1.6 up to ``diagonal_mm``
+    (which is always included), plus ``LINEAR_SAMPLES`` evenly spaced samples in
+    (0, 2 x protrusion] when the protrusion is known.
+    """
+    s0 = S_START * tolerance_mm if tolerance_mm > 0 else 1e-3
+    top = max(diagonal_mm, s0)
+    n = int(math.floor(math.log(top / s0) / math.log(S_FACTOR))) + 1
+    s = [s0 * S_FACTOR ** k for k in range(n)]
+    s.append(top)
+    if protrusion_mm and protrusion_mm > 0:
+        reach = min(LINEAR_REACH * protrusion_mm, top)
+        s.extend(np.linspace(0.0, reach, LINEAR_SAMPLES + 1)[1:])
+    s = np.unique(np.round(np.asarray(s, dtype=np.float64), 12))
+    return s[s > 0]
+
+
+def surrounding(cells: dict[tuple[int, int], str], row: int, col: int, rows: int, columns: int,
+                closed_u: bool) -> list[str]:
+    """Ids in the 8 cells around (row, col), columns wrapping when ``closed_u``; each once."""
+    out: list[str] = []
+    me = cells.get((row, col))
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == 0 and dc == 0:
+                continue
+            rr, cc = row + dr, col + dc
+            if closed_u and columns > 0:
+                cc %= columns
+            if not (0 <= rr < rows and 0 <= cc < columns):
+                continue
+            b = cells.get((rr, cc))
+            if b is not None and b != me and b not in out:
+                out.append(b)
+    return out
+
+
+def _direction(info: dict):
+    """The unit's insertion direction as a unit vector, or (None, reason)."""
+    d = info.get("insertion_direction")
+    try:
+        d = np.asarray(d, dtype=np.float64).reshape(3)
+    except (TypeError, ValueError):
+        return None, f"insertion_direction {d!r} is not a 3-vector"
+    n = float(np.linalg.norm(d))
+    if not np.isfinite(n) or n < 1e-12:
+        return None, f"insertion_direction {d.tolist()} is not a direction"
+    return d / n, None
+
+
+def _order(info: dict, fallback: int):
+    o = info.get("order", fallback)
+    if isinstance(o, bool) or not isinstance(o, (int, float)):
+        return None
+    return o
+
+
+def check_assembly(
+    units: dict[str, LoadedUnit],
+    manifest: dict,
+    progress: bool = False,
+):
+    """Slide each unit in along its insertion direction; it must not enter a placed neighbour.
+
+    Parameters
+    ----------
+    units : {id: LoadedUnit}
+        As loaded (mm) and checked by :func:`brickwork.verify.solids.check_solids`
+        (which sets ``.manifold`` on valid solids).
+    manifest : dict
+        The manifest: ``grid`` (rows, columns, closed_u), ``design.connectors.tolerance``
+        (mm), ``connectors.protrusion_mm`` (optional) and each unit's ``order`` and
+        ``insertion_direction``.
+
+    Lengths: the units are in mm (converted from ``length_unit`` when loaded), and the
+    tolerance and protrusion the manifest records are mm whatever ``length_unit`` is.
+
+    Returns ``(figures, failures)``; figures: units_checked, units_insertable,
+    pairs_checked, samples_per_unit (min, max), worst_intersection_ratio,
+    worst_intersection (description or None), failing ["X hits Y at s=..mm", ...].
+    """
+    from manifold3d import Error
+    from tqdm import tqdm
+
+    failures: list[str] = []
+    failing: list[str] = []
+    grid = manifest.get("grid", {})
+    rows, columns = int(grid.get("rows", 0)), int(grid.get("columns", 0))
+    closed_u = bool(grid.get("closed_u", False))
+    tol = float(manifest["design"]["connectors"]["tolerance"])
+    conn = manifest.get("connectors") or {}
+    protrusion = conn.get("protrusion_mm") if isinstance(conn, dict) else None
+    protrusion = float(protrusion) if isinstance(protrusion, (int, float)) else None
+
+    cells = {(u.row, u.column): u.id for u in units.values()}
+    orders = {uid: _order(u.info, i) for i, (uid, u) in enumerate(units.items())}
+    sequence = sorted(units.values(), key=lambda u: (orders[u.id] is None, orders[u.id] or 0, u.id))
+
+    boxes = {}
+    for u in units.values():
+        if u.V is not None and len(u.V):
+            boxes[u.id] = (u.V.min(0), u.V.max(0))
+
+    checked = insertable = pairs_checked = 0
+    worst = 0.0
+    worst_desc = None
+    n_samples: list[int] = []
+    for x in tqdm(sequence, desc="checking assembly", unit="unit", disable=not progress):
+        ox = orders[x.id]
+        if ox is None:
+            failures.append(f"assembly: {x.id}: manifest order {x.info.get('order')!r} is not a number")
+            failing.append(f"{x.id} has no order")
+            continue
+        if x.manifold is None:
+            failures.append(f"assembly: {x.id}: not checked, it is not a valid solid")
+            failing.append(f"{x.id} not checked")
+            continue
+        d, why = _direction(x.info)
+        if d is None:
+            failures.append(f"assembly: {x.id}: {why}")
+            failing.append(f"{x.id} has no insertion direction")
+            continue
+        placed = [units[b] for b in surrounding(cells, x.row, x.column, rows, columns, closed_u)
+                  if orders[b] is not None and orders[b] < ox]
+        checked += 1
+        ok = True
+        usable = []
+        for y in placed:
+            if y.manifold is None:
+                failures.append(f"assembly: {x.id}: not checked against {y.id}, it is not a valid solid")
+                failing.append(f"{x.id} not checked against {y.id}")
+                ok = False
+            else:
+                usable.append(y)
+        xlo, xhi = boxes[x.id]
+        samples = insertion_samples(tol, float(np.linalg.norm(xhi - xlo)), protrusion)
+        n_samples.append(len(samples))
+        for y in usable:
+            pairs_checked += 1
+            ylo, yhi = boxes[y.id]
+            limit = PENETRATION_REL_TOL * max(min(x.volume, y.volume), 1e-300)
+            first = None     # (s, volume) of the first penetrating sample
+            pair_worst = (0.0, None, 0.0)   # (ratio, s, volume)
+            for s in samples:
+                shift = -s * d
+                lo = np.maximum(xlo + shift, ylo)
+                hi = np.minimum(xhi + shift, yhi)
+                if np.any(hi - lo <= BOX_SLACK):
+                    continue
+                inter = x.manifold.translate(shift.tolist()) ^ y.manifold
+                if inter.status() != Error.NoError:
+                    failures.append(
+                        f"assembly: {x.id} vs {y.id} at s={s:.4g} mm: intersection failed "
+                        f"({inter.status().name})")
+                    first = first or (s, float("nan"))
+                    continue
+                vol = max(inter.volume(), 0.0)
+                ratio = vol / max(min(x.volume, y.volume), 1e-300)
+                if ratio > pair_worst[0]:
+                    pair_worst = (ratio, s, vol)
+                if vol > limit and first is None:
+                    first = (s, vol)
+            if pair_worst[0] > worst:
+                worst = pair_worst[0]
+                worst_desc = f"{x.id} into {y.id} at s={pair_worst[1]:.4g} mm ({pair_worst[2]:.3g} mm^3)"
+            if first is not None:
+                ok = False
+                s, vol = first
+                failing.append(f"{x.id} hits {y.id} at s={s:.4g}mm")
+                failures.append(
+                    f"assembly: {x.id} hits {y.id} at s={s:.4g} mm along its insertion direction "
+                    f"{np.round(d, 4).tolist()}: intersection {vol:.3g} mm^3 "
+                    f"(worst {pair_worst[2]:.3g} mm^3 = {pair_worst[0]:.2e} of the smaller unit "
+                    f"at s={pair_worst[1]:.4g} mm, limit {PENETRATION_REL_TOL:g})"
+                )
+        if ok:
+            insertable += 1
+    figures = {
+        "units_checked": checked,
+        "units_insertable": insertable,
+        "pairs_checked": pairs_checked,
+        "samples_per_unit": [min(n_samples), max(n_samples)] if n_samples else None,
+        "worst_intersection_ratio": worst,
+        "worst_intersection": worst_desc,
+        "failing": failing,
+    }
+    return figures, failures
+
+
+__all__ = ["check_assembly", "insertion_samples", "surrounding"]

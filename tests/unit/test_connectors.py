@@ -1,0 +1,88 @@
+"""Tabs, grown notches and insertion directions, measured on the geometry itself."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from manifold3d import Manifold, Mesh64
+
+from brickwork.design import load_design
+from brickwork.model import Model
+from brickwork.unit.block import A_MAX, A_MIN, B_MIN, block_mesh
+from brickwork.unit.connectors import insertion_direction, joint, notch_pieces
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _manifold(v, f):
+    return Manifold(Mesh64(vert_properties=np.array(v, dtype=np.float64), tri_verts=np.array(f, dtype=np.uint64)))
+
+
+@pytest.fixture(scope="module", params=[None, "curved-wall", "non-standard-wall"], ids=["default", "curved", "skewed"])
+def model(request):
+    name = request.param
+    return Model(load_design(None if name is None else EXAMPLES / f"{name}.toml"))
+
+
+def test_grown_tab_clears_the_tab_by_the_tolerance(model):
+    """Tab vertices beyond the interface lie `tolerance` from the grown tab's walls (within 1 %)."""
+    tol = model.design.connectors.tolerance
+    for side, r, c in [("right", 0, 0), ("top", 0, 1), ("right", model.rows - 1, model.columns - 2)]:
+        j = joint(model, side, r, c)
+        gv, gf, _ = block_mesh(j.notch)
+        tab = _manifold(*block_mesh(j.tab)[:2])
+        beyond = tab ^ _manifold(*model.cell_mesh(*j.receiver))   # the part in the receiver
+        assert beyond.volume() > 0
+        assert (beyond - _manifold(gv, gf)).volume() < 1e-9 * beyond.volume()  # grown contains it
+        ends = j.tab[:, -1].reshape(-1, 3)                       # the tab's end face, all sections
+        dist = _distance_to_mesh(ends, gv[gf])
+        assert dist.min() >= 0.99 * tol and dist.max() <= 1.01 * tol  # the check allows 3 %
+
+
+def _distance_to_mesh(points, tris):
+    """Exact distance from each point to a triangle soup (brute force, small meshes)."""
+    p = points[:, None, :]
+    a, b, c = tris[None, :, 0], tris[None, :, 1], tris[None, :, 2]
+
+    def seg(p, x, y):
+        d = y - x
+        t = np.clip(np.einsum("...i,...i", p - x, d) / np.einsum("...i,...i", d, d), 0, 1)
+        return np.linalg.norm(p - (x + t[..., None] * d), axis=-1)
+
+    n = np.cross(b - a, c - a)
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    h = np.einsum("...i,...i", p - a, n)
+    q = p - h[..., None] * n
+    inside = ((np.einsum("...i,...i", np.cross(b - a, q - a), n) >= 0)
+              & (np.einsum("...i,...i", np.cross(c - b, q - b), n) >= 0)
+              & (np.einsum("...i,...i", np.cross(a - c, q - c), n) >= 0))
+    edge = np.minimum(np.minimum(seg(p, a, b), seg(p, b, c)), seg(p, c, a))
+    return np.where(inside, np.abs(h), edge).min(axis=1)
+
+
+def test_notch_pieces_contain_the_grown_tab(model):
+    j = joint(model, "right", 0, 0)
+    notch = Manifold.batch_boolean(notch_pieces(j), __import__("manifold3d").OpType.Add)
+    grown = _manifold(*block_mesh(j.notch)[:2])
+    # pieces reach 2 % past a section, so chords miss at most 2 % of the sag between sections
+    assert (grown - notch).volume() <= 1e-4 * grown.volume()
+
+
+def test_insertion_never_moves_into_a_placed_neighbour(model):
+    for r in range(model.rows):
+        for c in range(model.columns):
+            d = insertion_direction(model, r, c)
+            assert np.linalg.norm(d) == pytest.approx(1.0)
+            v, f, tags = model.cell_body(r, c)
+            n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            if c > 0:
+                assert (n[tags == A_MIN] @ d).min() >= -1e-9   # slides along or away from the left unit
+            if r > 0:
+                assert (n[tags == B_MIN] @ d).min() >= -1e-9   # comes down onto the unit below
+            # and moves downwards along the wall: against the row direction
+            lat = model.cell_lattice(r, c)
+            up = lat[:, -1].mean(axis=(0, 1)) - lat[:, 0].mean(axis=(0, 1))
+            assert d @ up < 0

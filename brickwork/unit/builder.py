@@ -163,7 +163,7 @@ def _closed_manifold(f):
 # surface (two sheets meet), which no STL reader can tell from a hole. The
 # extra growth stays within 0.6 % of the tolerance, well inside the +-3 % the
 # check allows. The same sequence is tried everywhere: output stays deterministic.
-_ATTEMPTS = ((0.02, 0.0), (0.05, 0.0), (0.0, 0.0), (0.02, 1e-3), (0.1, 2e-3), (0.02, 4e-3), (0.2, 6e-3))
+_ATTEMPTS = ((0.0, 0.0), (0.0, 1e-3), (0.02, 0.0), (0.0, 3e-3), (0.05, 2e-3), (0.0, 6e-3), (0.1, 4e-3))
 
 
 class _Pinched(Exception):
@@ -204,15 +204,20 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitRe
         tab_volume += signed_volume(tv, tf) * protrusion(model) / (protrusion(model) + tab_root(model))
 
     cuts = []
+    received = []   # tabs of the neighbours that this unit's notches receive
     has = {"left": False, "right": bool(any(s == "right" for s, _ in tabs)),
            "bottom": False, "top": bool(any(s == "top" for s, _ in tabs))}
     left = model.neighbour(row, col, "left")
     if left is not None and left != me:
-        cuts += notch_pieces(joint(model, "right", *left), reach, extra)
+        j = joint(model, "right", *left)
+        cuts += notch_pieces(j, reach, extra)
+        received.append(j)
         has["left"] = True
     below = model.neighbour(row, col, "below")
     if below is not None:
-        cuts += notch_pieces(joint(model, "top", *below), reach, extra)
+        j = joint(model, "top", *below)
+        cuts += notch_pieces(j, reach, extra)
+        received.append(j)
         has["bottom"] = True
 
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
@@ -226,6 +231,12 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitRe
         notch = notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance) if len(cuts) > 1 else notch
         solid = _check(solid - notch, name, "cutting the notches")
     vol_notched = solid.volume()
+    # Verified, not trusted: every received tab must now be clear of this unit
+    # (a boolean of nearly coplanar pieces can silently lose volume).
+    for j in received:
+        tv, tf, _ = block_mesh(j.tab)
+        if (solid ^ _manifold(tv, tf, name, "received tab")).volume() > 1e-9 * vol_notched:
+            raise _Pinched()
 
     pk = pocket_region(model, row, col, has, d.unit.void)
     vol_voided = vol_notched

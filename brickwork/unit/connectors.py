@@ -147,13 +147,16 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
             constraints.append(normals[tags == tag])
     if constraints:
         nrm = np.concatenate(constraints)
+        # a margin of 1e-6 rad: the faces part faster than float32 rounding of the
+        # written files (~1e-7) can tilt them back into each other
+        margin = 1e-6
         for _ in range(200):
             dots = nrm @ d
             k = int(np.argmin(dots))
-            if dots[k] >= -1e-12:
+            if dots[k] >= 0.5 * margin:
                 break
-            d = _unit(d + (-dots[k] + 1e-9) * nrm[k])
-        if (nrm @ d).min() < -1e-9:
+            d = _unit(d + (margin - dots[k]) * nrm[k])
+        if (nrm @ d).min() < 0.0:
             raise GeometryError(
                 unit_id(row, col),
                 "no straight insertion direction avoids the units already placed "

@@ -74,6 +74,30 @@ def surrounding(cells: dict[tuple[int, int], str], row: int, col: int, rows: int
     return out
 
 
+def _trim(m, box, region, margin):
+    """``m`` cut to ``region`` grown by ``margin`` (mm): (manifold or None when nothing is left,
+    its bounding box (lo, hi))."""
+    from manifold3d import Manifold
+
+    lo = np.maximum(box[0], region[0] - margin)
+    hi = np.minimum(box[1], region[1] + margin)
+    if np.any(hi - lo <= BOX_SLACK):
+        return None, (lo, hi)
+    if np.all(lo <= box[0]) and np.all(hi >= box[1]):
+        return m, box
+    cut = m ^ Manifold.cube((hi - lo).tolist()).translate(lo.tolist())
+    if cut.is_empty():
+        return None, (lo, hi)
+    b = cut.bounding_box()
+    return cut, (np.asarray(b[:3], dtype=np.float64), np.asarray(b[3:], dtype=np.float64))
+
+
+def _mean_depth(inter, vol: float) -> float:
+    """Mean thickness (mm) of an intersection: 2 x volume / area (exact for a thin slab)."""
+    area = inter.surface_area() if vol > 0 else 0.0
+    return 2.0 * vol / area if area > 0 else 0.0
+
+
 def _direction(info: dict):
     """The unit's insertion direction as a unit vector, or (None, reason)."""
     d = info.get("insertion_direction")
@@ -115,8 +139,10 @@ def check_assembly(
     tolerance and protrusion the manifest records are mm whatever ``length_unit`` is.
 
     Returns ``(figures, failures)``; figures: units_checked, units_insertable,
-    pairs_checked, samples_per_unit (min, max), worst_intersection_ratio,
-    worst_intersection (description or None), failing ["X hits Y at s=..mm", ...].
+    pairs_checked, samples_per_unit [min, max], worst_intersection_ratio (of the
+    smaller unit's volume), worst_intersection_depth (mm, mean thickness of that
+    intersection: 2 x volume / surface area), worst_intersection (description or None),
+    failing ["X hits Y at s=..mm", ...].
     """
     from manifold3d import Error
     from tqdm import tqdm
@@ -142,6 +168,7 @@ def check_assembly(
 
     checked = insertable = pairs_checked = 0
     worst = 0.0
+    worst_depth = 0.0
     worst_desc = None
     n_samples: list[int] = []
     for x in tqdm(sequence, desc="checking assembly", unit="unit", disable=not progress):
@@ -172,21 +199,32 @@ def check_assembly(
             else:
                 usable.append(y)
         xlo, xhi = boxes[x.id]
+        margin = max(tol, 1e-3)
         samples = insertion_samples(tol, float(np.linalg.norm(xhi - xlo)), protrusion)
         n_samples.append(len(samples))
+        far = -samples[-1] * d
+        x_sweep = (np.minimum(xlo, xlo + far), np.maximum(xhi, xhi + far))
         for y in usable:
             pairs_checked += 1
             ylo, yhi = boxes[y.id]
             limit = PENETRATION_REL_TOL * max(min(x.volume, y.volume), 1e-300)
             first = None     # (s, volume) of the first penetrating sample
-            pair_worst = (0.0, None, 0.0)   # (ratio, s, volume)
+            pair_worst = (0.0, None, 0.0, 0.0)   # (ratio, s, volume, mean depth)
+            # Only the parts of X and Y that can meet on the way in take part: Y within
+            # the box X sweeps through, X within the box Y sweeps through relative to X
+            # (plus a margin). The intersections are unchanged, the booleans smaller.
+            y_sweep = (np.minimum(ylo, ylo - far), np.maximum(yhi, yhi - far))
+            xm, (xlo_t, xhi_t) = _trim(x.manifold, (xlo, xhi), y_sweep, margin)
+            ym, (ylo_t, yhi_t) = _trim(y.manifold, (ylo, yhi), x_sweep, margin)
+            if xm is None or ym is None:
+                continue
             for s in samples:
                 shift = -s * d
-                lo = np.maximum(xlo + shift, ylo)
-                hi = np.minimum(xhi + shift, yhi)
+                lo = np.maximum(xlo_t + shift, ylo_t)
+                hi = np.minimum(xhi_t + shift, yhi_t)
                 if np.any(hi - lo <= BOX_SLACK):
                     continue
-                inter = x.manifold.translate(shift.tolist()) ^ y.manifold
+                inter = xm.translate(shift.tolist()) ^ ym
                 if inter.status() != Error.NoError:
                     failures.append(
                         f"assembly: {x.id} vs {y.id} at s={s:.4g} mm: intersection failed "
@@ -196,12 +234,14 @@ def check_assembly(
                 vol = max(inter.volume(), 0.0)
                 ratio = vol / max(min(x.volume, y.volume), 1e-300)
                 if ratio > pair_worst[0]:
-                    pair_worst = (ratio, s, vol)
+                    pair_worst = (ratio, s, vol, _mean_depth(inter, vol))
                 if vol > limit and first is None:
                     first = (s, vol)
             if pair_worst[0] > worst:
                 worst = pair_worst[0]
-                worst_desc = f"{x.id} into {y.id} at s={pair_worst[1]:.4g} mm ({pair_worst[2]:.3g} mm^3)"
+                worst_depth = pair_worst[3]
+                worst_desc = (f"{x.id} into {y.id} at s={pair_worst[1]:.4g} mm "
+                              f"({pair_worst[2]:.3g} mm^3, mean depth {pair_worst[3]:.2g} mm)")
             if first is not None:
                 ok = False
                 s, vol = first
@@ -209,8 +249,9 @@ def check_assembly(
                 failures.append(
                     f"assembly: {x.id} hits {y.id} at s={s:.4g} mm along its insertion direction "
                     f"{np.round(d, 4).tolist()}: intersection {vol:.3g} mm^3 "
-                    f"(worst {pair_worst[2]:.3g} mm^3 = {pair_worst[0]:.2e} of the smaller unit "
-                    f"at s={pair_worst[1]:.4g} mm, limit {PENETRATION_REL_TOL:g})"
+                    f"(worst {pair_worst[2]:.3g} mm^3 = {pair_worst[0]:.2e} of the smaller unit, "
+                    f"mean depth {pair_worst[3]:.2g} mm, at s={pair_worst[1]:.4g} mm; "
+                    f"limit {PENETRATION_REL_TOL:g} of the smaller unit)"
                 )
         if ok:
             insertable += 1
@@ -220,6 +261,7 @@ def check_assembly(
         "pairs_checked": pairs_checked,
         "samples_per_unit": [min(n_samples), max(n_samples)] if n_samples else None,
         "worst_intersection_ratio": worst,
+        "worst_intersection_depth": worst_depth,
         "worst_intersection": worst_desc,
         "failing": failing,
     }

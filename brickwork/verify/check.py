@@ -9,7 +9,9 @@ read once; the families of checks then share the loaded meshes:
 3. overlaps  - grid neighbours (including diagonals, wrapping on closed walls) do not intersect;
 4. tabs      - every tab has the connector tolerance as clearance to its notch (+-3 %);
 5. budget    - the volumes add up to the shell minus what was removed;
-6. bed       - every unit fits the printer bed in some orientation.
+6. bed       - every unit fits the printer bed in some orientation;
+7. assembly  - placed in manifest order, each unit slides into place along its
+               insertion direction without entering a unit already placed.
 
 All comparisons and figures are in millimetres, whatever ``length_unit`` the
 files were written in.
@@ -27,6 +29,7 @@ import numpy as np
 from brickwork import lengths
 from brickwork.errors import BrickworkError, OutputError
 from brickwork.export.manifest import read_manifest
+from brickwork.verify.assembly import check_assembly
 from brickwork.verify.bed import check_bed_fit
 from brickwork.verify.budget import check_budget
 from brickwork.verify.joints import check_overlaps, check_tab_clearance, grid_pairs
@@ -43,7 +46,7 @@ class CheckReport:
         True when no check failed.
     figures : dict
         JSON-able measurements, one sub-dict per family ("ids", "solids",
-        "overlaps", "tabs", "budget", "bed") plus "length_unit", "units" and
+        "overlaps", "tabs", "budget", "bed", "assembly") plus "length_unit", "units" and
         "seconds"; each family's dict has its own "ok". Lengths in mm, volumes in mm^3.
     failures : list of str
         One line per failed check, prefixed with its family, naming the unit or joint.
@@ -243,6 +246,8 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         failures += cells.failures
 
     add("bed", *check_bed_fit(units, bed, progress))
+
+    add("assembly", *check_assembly(units, manifest, progress))
 
     figures["seconds"] = round(time.perf_counter() - t0, 3)
     return CheckReport(ok=not failures, figures=_plain(figures), failures=failures)

@@ -321,8 +321,8 @@ def designs(draw, form_strategy, tolerance=None):
     k = IN_MM if units == "in" else 1.0
     thickness = draw(st.floats(6.0, 25.0), label="thickness mm")
     if tolerance is None:
-        # strictly positive here: tolerance = 0 has its own test (see test_property_build.py)
-        tolerance = draw(st.floats(0.0, 0.5, exclude_min=True), label="tolerance mm")
+        # 0.01 mm or more here (after rounding): tolerance = 0 has its own test (see test_property_build.py)
+        tolerance = draw(st.floats(0.01, 0.5), label="tolerance mm")
     unit = {
         "thickness": _r(thickness / k, 6),
         "void": draw(st.booleans(), label="void"),

@@ -3,7 +3,9 @@
 ``build_out(root, ...)`` (the ``make_out`` fixture) writes a rows x columns wall of 10 x 6 x 10 mm box
 cells (columns along x, rows along z, thickness along y). Each unit carries a
 prism tab into its right neighbour and into the unit above; the receiving unit
-has a notch equal to the tab grown by ``notch_grow x tolerance`` on every side.
+has a notch equal to the tab grown by ``notch_grow x tolerance`` on every side, swept
+along the receiver's insertion direction ``DIRECTION`` (down and to the left), so
+that every unit slides into place, bottom row first, left to right.
 The nominal cells come from a fake ``brickwork.model.Model`` that the fixture
 installs with monkeypatch.
 """
@@ -23,6 +25,8 @@ from brickwork.export.stl import write_stl
 CELL = (10.0, 6.0, 10.0)
 TOL = 0.2
 OVERCUT = 1.0
+DIRECTION = (-2 ** -0.5, 0.0, -2 ** -0.5)   # every unit's insertion direction
+SWEEP = 20.0                                # notch sweep length (mm), beyond the cell
 
 
 def _box(lo, hi):
@@ -47,6 +51,11 @@ def top_tab(row, col, grow=0.0, overcut=OVERCUT):
     z1 = (row + 1) * CELL[2]
     xc = (col + 0.5) * CELL[0] + 0.2 * CELL[0]       # off centre, clear of the right notch
     return _box((xc - 2 - grow, 1.5 - grow, z1 - overcut), (xc + 2 + grow, 4.5 + grow, z1 + 2 + grow))
+
+
+def swept(solid, direction=DIRECTION, length=SWEEP):
+    """``solid`` swept along ``direction`` for ``length`` mm (convex hull; the notches are boxes)."""
+    return (solid + solid.translate([length * x for x in direction])).hull()
 
 
 def ident(row, col):
@@ -113,7 +122,7 @@ def build_out(
             for tab_fn, (rr, cc) in ((right_tab, (r, c - 1)), (top_tab, (r - 1, c))):
                 if rr < 0 or cc < 0:
                     continue
-                notch = tab_fn(rr, cc, grow=notch_grow * TOL, overcut=OVERCUT + 1.0)
+                notch = swept(tab_fn(rr, cc, grow=notch_grow * TOL, overcut=OVERCUT + 1.0))
                 body = body - notch
                 clearance += (notch ^ cell).volume() - (tab_fn(rr, cc) ^ cell).volume()
             if uid in shift:
@@ -134,7 +143,7 @@ def build_out(
             units.append({
                 "id": uid, "row": r, "column": c, "typology": "X", "file": f"units/{uid}.stl",
                 "volume": vol, "bbox": [V.min(0).tolist(), V.max(0).tolist()],
-                "neighbours": {}, "insertion_direction": [0, 0, 1], "order": len(units),
+                "neighbours": {}, "insertion_direction": list(DIRECTION), "order": len(units),
                 "tabs": tabs, "removed": {"void": 0.0, "label": 0.0, "notch_clearance": clearance / f**3},
                 "labelled": False,
             })

@@ -74,7 +74,76 @@ def _validate(model):
             f"radius toward the offset side is {limit / f:.4g} {d.units}, and the offset would fold onto "
             f"itself; use a thickness below {0.9 * limit / f:.4g} {d.units} or set unit.flip",
         )
+    _check_tolerance(model)
     connector_sizes(model)
+    _check_creases(model)
+
+
+MIN_TOLERANCE_MM = 0.01
+
+
+def _check_tolerance(model):
+    """A clearance below printer and float32 STL precision cannot be made or verified."""
+    d = model.design
+    tol = d.connectors.tolerance
+    reach = float(max(np.abs(model.inner).max(), np.abs(model.outer).max())) / factor(d.output_units)
+    ulp = float(np.spacing(np.float32(reach))) * factor(d.output_units)
+    least = max(MIN_TOLERANCE_MM, 50.0 * ulp)
+    if tol < least:
+        f = factor(d.units)
+        raise DesignError(
+            "connectors.tolerance",
+            f"{tol / f:g} {d.units} is too small: a tab needs a clearance of at least {least / f:.4g} "
+            f"{d.units} ({least:.3g} mm) to be printed and verified in float32 STL files of this size",
+        )
+
+
+def _check_creases(model, degrees: float = 2.0):
+    """Tabs cannot cross a crease: refuse folds of the surface near a joint.
+
+    The normals are compared step by step across a band around every joint as
+    wide as a tab reaches (twice its length and root); a fold shows as one
+    step turning by the fold's whole angle, while smooth curvature turns by a
+    small fraction of a degree per step.
+    """
+    from .unit.connectors import connector_sizes
+
+    g = model.grid
+    surf = model.surface
+    p, root = connector_sizes(model)
+    reach = 2.0 * (p + root + model.design.connectors.tolerance)
+    cos_limit = np.cos(np.radians(degrees))
+    s = np.linspace(0.0, 1.0, 17)[1:-1]
+    steps = np.linspace(-1.0, 1.0, 65)
+
+    def folds(along_u, k, centre):
+        other = np.repeat(s[:, None], len(steps), axis=1)
+        uc, vc = (np.full_like(s, centre), s) if along_u else (s, np.full_like(s, centre))
+        gu, gv = model.shell.gradient_norms(uc, vc, 0.0)
+        width = reach * np.nanmax(gu if along_u else gv)
+        t = centre + width * steps[None, :]
+        if not along_u:
+            t = np.clip(t, 0.0, 1.0)
+        n = surf.normal(t, other) if along_u else surf.normal(other, t)
+        turn = np.einsum("ijk,ijk->ij", n[:, 1:], n[:, :-1])
+        return turn.min() < cos_limit
+
+    for k in list(range(1, g.columns)) + ([0] if g.closed_u else []):
+        if folds(True, k, float(g.u[k])):
+            raise DesignError(
+                "grid.columns",
+                f"the surface folds (a crease, e.g. a polyline corner) where the tabs between columns "
+                f"{k or g.columns} and {k + 1} would cross it; tabs cannot cross a fold: choose a column "
+                "count whose joints stay clear of the corners, or a smooth curve (degree 3)",
+            )
+    for k in range(1, g.rows):
+        if folds(False, k, float(g.v[k])):
+            raise DesignError(
+                "grid.rows",
+                f"the surface folds (a crease) where the tabs between rows {k} and {k + 1} would cross "
+                "it; tabs cannot cross a fold: choose a row count whose joints stay clear of it, or a "
+                "smooth surface",
+            )
 
 
 def _clean_stale(out_dir: Path):

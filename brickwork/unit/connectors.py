@@ -31,7 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 import numpy as np
 
-from ..errors import DesignError, GeometryError
+from ..errors import DesignError
 from ..typology import unit_id
 from .block import A_MAX, A_MIN, B_MIN
 
@@ -157,10 +157,11 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
                 break
             d = _unit(d + (margin - dots[k]) * nrm[k])
         if (nrm @ d).min() < 0.0:
-            raise GeometryError(
-                unit_id(row, col),
-                "no straight insertion direction avoids the units already placed "
-                f"(worst face conflict {-(nrm @ d).min():.3g}); use more columns or rows",
+            raise DesignError(
+                "grid",
+                f"unit {unit_id(row, col)} cannot be slid into place along a straight line: its faces "
+                f"toward the units already placed bend against each other (conflict {-(nrm @ d).min():.3g}); "
+                "use more columns or rows so that the faces are flatter",
             )
     cache[key] = d
     return d

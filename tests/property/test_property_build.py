@@ -57,10 +57,11 @@ def test_nurbs_bulged_wall_build_and_check(raw):
 
 
 @given(raw=designs(FORMS["quad-corners"], tolerance=0.0))
-def test_zero_tolerance_builds_and_checks(raw):
-    """connectors.tolerance = 0 is accepted by the schema ("must be 0 or more"), so it must build
-    and check like any other (kept apart so that this one case does not mask the others)."""
-    _check_design(raw, "zero-tolerance")
+def test_zero_tolerance_is_refused_with_a_clear_message(raw):
+    """A zero clearance can be neither printed nor verified: the build refuses it, naming the key."""
+    outcome = build_and_check(raw)
+    assert outcome.kind == "rejected", outcome.message()
+    assert outcome.error.key in ("connectors.tolerance", "unit.thickness", "grid", "unit.void", "unit.label")
 
 
 # ---------------------------------------------------------------------------

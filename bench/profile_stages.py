@@ -91,6 +91,14 @@ def install():
             with timed("boolean: difference (notch/pocket/label)"):
                 return TM(force(self._m - unwrap(other), "boolean: difference (notch/pocket/label)"))
 
+        def __xor__(self, other):
+            with timed("check: received-tab intersection (^)"):
+                return TM(force(self._m ^ unwrap(other), "check: received-tab intersection (^)"))
+
+        def __add__(self, other):
+            with timed("boolean: union (+)"):
+                return TM(force(self._m + unwrap(other), "boolean: union (+)"))
+
         def simplify(self, *a):
             with timed("manifold: simplify notch"):
                 return TM(force(self._m.simplify(*a), "manifold: simplify notch"))

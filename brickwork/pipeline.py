@@ -98,52 +98,66 @@ def _check_tolerance(model):
         )
 
 
-def _check_creases(model, degrees: float = 2.0):
-    """Tabs cannot cross a crease: refuse folds of the surface near a joint.
+def _kinked(n: np.ndarray, axis: int, cos_limit: float) -> bool:
+    """True where one step between unit normals turns past the limit and far more than its
+    neighbours do: a fold, not the steady turning of a smooth curve."""
+    n = np.moveaxis(n, axis, -2)
+    turn = np.arccos(np.clip(np.einsum("...ij,...ij->...i", n[..., 1:, :], n[..., :-1, :]), -1, 1))
+    typical = np.median(turn, axis=-1, keepdims=True)
+    return bool(((turn > np.arccos(cos_limit)) & (turn > 5.0 * typical + 1e-12)).any())
 
-    The normals are compared step by step across a band around every joint as
-    wide as a tab reaches (twice its length and root); a fold shows as one
-    step turning by the fold's whole angle, while smooth curvature turns by a
-    small fraction of a degree per step.
+
+def _check_creases(model, degrees: float = 2.0):
+    """Tabs cannot cross a crease: refuse folds of the surface where tabs lie.
+
+    Around every joint, over the stretch its tab and notch occupy (the middle
+    span of the edge and twice the tab's reach across it), unit normals are
+    compared step by step along and across the joint; a fold shows as one step
+    turning by the fold's angle, far more than the steps beside it.
     """
     from .unit.connectors import connector_sizes
 
     g = model.grid
     surf = model.surface
+    d = model.design
     p, root = connector_sizes(model)
-    reach = 2.0 * (p + root + model.design.connectors.tolerance)
+    reach = 2.0 * (p + root + d.connectors.tolerance)
     cos_limit = np.cos(np.radians(degrees))
-    s = np.linspace(0.0, 1.0, 17)[1:-1]
-    steps = np.linspace(-1.0, 1.0, 65)
+    half = 0.5 * min(1.0, d.connectors.span + 0.2)
+    across = np.linspace(-1.0, 1.0, 33)
+    along = np.linspace(-1.0, 1.0, 33)
 
-    def folds(along_u, k, centre):
-        other = np.repeat(s[:, None], len(steps), axis=1)
-        uc, vc = (np.full_like(s, centre), s) if along_u else (s, np.full_like(s, centre))
-        gu, gv = model.shell.gradient_norms(uc, vc, 0.0)
-        width = reach * np.nanmax(gu if along_u else gv)
-        t = centre + width * steps[None, :]
-        if not along_u:
-            t = np.clip(t, 0.0, 1.0)
-        n = surf.normal(t, other) if along_u else surf.normal(other, t)
-        turn = np.einsum("ijk,ijk->ij", n[:, 1:], n[:, :-1])
-        return turn.min() < cos_limit
+    def folds(joint_u: bool, centre: float, lo: float, hi: float) -> bool:
+        mid, w = 0.5 * (lo + hi), half * (hi - lo)
+        a = mid + w * along
+        ca, cb = (np.full_like(a, centre), a) if joint_u else (a, np.full_like(a, centre))
+        gu, gv = model.shell.gradient_norms(ca, cb, 0.0)
+        width = reach * float(np.nanmax(gu if joint_u else gv))
+        b = centre + width * across
+        if not joint_u:
+            b = np.clip(b, 0.0, 1.0)
+        A, Bb = np.meshgrid(a, b, indexing="ij")
+        n = surf.normal(Bb, A) if joint_u else surf.normal(A, Bb)
+        return _kinked(n, 1, cos_limit) or _kinked(n, 0, cos_limit)
 
-    for k in list(range(1, g.columns)) + ([0] if g.closed_u else []):
-        if folds(True, k, float(g.u[k])):
-            raise DesignError(
-                "grid.columns",
-                f"the surface folds (a crease, e.g. a polyline corner) where the tabs between columns "
-                f"{k or g.columns} and {k + 1} would cross it; tabs cannot cross a fold: choose a column "
-                "count whose joints stay clear of the corners, or a smooth curve (degree 3)",
-            )
+    for r in range(g.rows):
+        for k in list(range(1, g.columns)) + ([0] if g.closed_u else []):
+            if folds(True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1])):
+                raise DesignError(
+                    "grid.columns",
+                    f"the surface folds (a crease, e.g. a polyline corner) where the tab between columns "
+                    f"{k or g.columns} and {k + 1} of row {r + 1} would lie; tabs cannot cross a fold: "
+                    "choose a grid whose tabs stay clear of the corners, or a smooth curve (degree 3)",
+                )
     for k in range(1, g.rows):
-        if folds(False, k, float(g.v[k])):
-            raise DesignError(
-                "grid.rows",
-                f"the surface folds (a crease) where the tabs between rows {k} and {k + 1} would cross "
-                "it; tabs cannot cross a fold: choose a row count whose joints stay clear of it, or a "
-                "smooth surface",
-            )
+        for c in range(g.columns):
+            if folds(False, float(g.v[k]), float(g.u[c]), float(g.u[c + 1])):
+                raise DesignError(
+                    "grid.rows",
+                    f"the surface folds (a crease, e.g. a polyline corner) where the tab between rows {k} "
+                    f"and {k + 1} of column {c + 1} would lie; tabs cannot cross a fold: choose a grid "
+                    "whose tabs stay clear of the corners, or a smooth surface (degree 3)",
+                )
 
 
 def _clean_stale(out_dir: Path):

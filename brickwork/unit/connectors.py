@@ -147,9 +147,9 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
             constraints.append(normals[tags == tag])
     if constraints:
         nrm = np.concatenate(constraints)
-        # a margin of 1e-6 rad: the faces part faster than float32 rounding of the
+        # a margin of 1e-5 rad: the faces part faster than float32 rounding of the
         # written files (~1e-7) can tilt them back into each other
-        margin = 1e-6
+        margin = 1e-5
         for _ in range(200):
             dots = nrm @ d
             k = int(np.argmin(dots))

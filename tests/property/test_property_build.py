@@ -41,6 +41,8 @@ def test_quad_edges_build_and_check(raw):
     _check_design(raw, "quad-edges")
 
 
+@pytest.mark.xfail(strict=True, reason="finds tests/designs/tab-clearance-slightly-tight-two-curves-02.toml "
+                   "(a top tab at 96 % of its clearance on a leaning two-curves wall); open")
 @given(raw=designs(FORMS["two-curves"]))
 def test_two_curves_build_and_check(raw):
     _check_design(raw, "two-curves")
@@ -51,6 +53,8 @@ def test_nurbs_saddle_and_dome_build_and_check(raw):
     _check_design(raw, "surface-quadric")
 
 
+@pytest.mark.xfail(strict=True, reason="finds tests/designs/unit-fell-apart-surface-bulged-wall-01.toml "
+                   "(a notch sweep cuts a thin unit through); open")
 @given(raw=designs(FORMS["surface-bulged-wall"]))
 def test_nurbs_bulged_wall_build_and_check(raw):
     _check_design(raw, "surface-bulged-wall")

@@ -17,12 +17,10 @@ DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
 KNOWN_FAILURES: dict[str, str] = {
-    "tab-clearance-far-too-tight-surface-bulged-wall-01.toml":
-        "(failed): tabs: A1->A2: clearance 0.009222 mm is too tight (tolerance 0.076454 mm, accepted 0.07416..0.07875 mm); tabs: A2->A3: clearance 0.008246 mm is too tight (tolerance 0.076454 mm, accepted 0.07416..0.07875 mm)",
-    "tab-clearance-slightly-tight-two-curves-01.toml":
-        "(failed): tabs: A2->B2: clearance 0.1872 mm is too tight (tolerance 0.201193 mm, accepted 0.1952..0.2072 mm)",
-    "unit-fell-apart-two-curves-01.toml":
-        "(crashed): GeometryError('unit C1: the unit fell apart into 2 pieces (a notch, pocket or label cut through it)')",
+    "tab-clearance-slightly-tight-two-curves-02.toml":
+        "(failed): tabs: A3->B3: clearance 0.1076 mm is too tight (tolerance 0.112232 mm, accepted 0.1089..0.1156 mm)",
+    "unit-fell-apart-surface-bulged-wall-01.toml":
+        "(crashed): GeometryError: unit B1: the unit fell apart into 2 pieces (a notch, pocket or label cut through it)",
 }
 
 

@@ -266,6 +266,14 @@ def main(argv=None) -> int:
         return 0
 
     workers = sorted({int(w) for w in a.workers.split(",") if w.strip()})
+    try:
+        rev = subprocess.run(["git", "-C", str(ROOT), "log", "-1", "--format=%h %cd", "--date=iso"],
+                             capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--", "brickwork"],
+                               capture_output=True, text=True).stdout.strip()
+        print(f"code: commit {rev}{' + uncommitted changes in brickwork/' if dirty else ''}")
+    except OSError:
+        pass
     rows, columns = grid_for(a.units)
     print(f"brickwork build benchmark: {a.units} units ({rows} rows x {columns} columns of "
           f"{CELL_U_MM:g} x {CELL_V_MM:g} mm, {THICKNESS_MM:g} mm thick; wall {columns * CELL_U_MM / 1000:g} m x "

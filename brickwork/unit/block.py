@@ -70,11 +70,15 @@ def block_mesh(x: np.ndarray):
     f = np.concatenate(faces)
     tg = np.concatenate(tags)
     flat = x.reshape(-1, 3)
-    used = np.unique(f)
-    remap = np.full(A * B * C, -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    v = np.ascontiguousarray(flat[used], dtype=np.float64)
-    f = remap[f]
+    if min(A, B, C) == 2:
+        # every lattice point lies on a face: nothing to drop
+        v = np.ascontiguousarray(flat, dtype=np.float64)
+    else:
+        used = np.unique(f)
+        remap = np.full(A * B * C, -1, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        v = np.ascontiguousarray(flat[used], dtype=np.float64)
+        f = remap[f]
     if signed_volume(v, f) < 0:
         f = f[:, ::-1].copy()
     return v, f, tg

@@ -91,7 +91,14 @@ def _label_solid(model, row, col, pk, name):
         return shell.points(uc + sx * p[:, 0], vc + sy * p[:, 1], t_base + p[:, 2])
 
     solid = solid.warp_batch(warp)
-    return _check(solid, name, "label")
+    # engraved volume: the glyph area times the depth below the floor (the rest is in the pocket)
+    return _check(solid, name, "label"), cs.area() * depth
+
+
+def _pocket_uv(lat, model, row, col, pk):
+    """(u, v) parameter grids of a pocket lattice (as pocket_lattice lays them out)."""
+    A, B = lat.shape[:2]
+    return np.meshgrid(np.linspace(pk.u0, pk.u1, A), np.linspace(pk.v0, pk.v1, B), indexing="ij")
 
 
 def _shared_mask(model, row, col, tags):
@@ -220,39 +227,47 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitRe
         received.append(j)
         has["bottom"] = True
 
+    # One CSG tree, evaluated once: (body + tabs) - (notches + pocket + label).
+    # Removed volumes of the pocket and the label come from their own shapes,
+    # the notches' from the balance.
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
-    vol_body_tabs = _check(solid, name, "adding the tabs").volume()
+    subs = []
     if cuts:
         # Merge the notch pieces first and drop the hair-thin edges where nearly
         # coplanar pieces cross (moving the notch surface by < 1e-3 mm, 0.3 % of
         # a 0.39 mm tolerance); left in, they end up as vertices a float32 STL
         # cannot keep apart.
         notch = _check(Manifold.batch_boolean(cuts, OpType.Add), name, "joining the notch pieces")
-        notch = notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance) if len(cuts) > 1 else notch
-        solid = _check(solid - notch, name, "cutting the notches")
-    vol_notched = solid.volume()
-    # Verified, not trusted: every received tab must now be clear of this unit
-    # (a boolean of nearly coplanar pieces can silently lose volume).
-    for j in received:
-        tv, tf, _ = block_mesh(j.tab)
-        if (solid ^ _manifold(tv, tf, name, "received tab")).volume() > 1e-9 * vol_notched:
-            raise _Pinched()
-
+        subs.append(notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance) if len(cuts) > 1 else notch)
     pk = pocket_region(model, row, col, has, d.unit.void)
-    vol_voided = vol_notched
+    void_volume = 0.0
     if d.unit.void:
-        pv, pf, _ = block_mesh(pocket_lattice(model, row, col, pk))
-        solid = _check(solid - _manifold(pv, pf, name, "pocket"), name, "cutting the pocket")
-        vol_voided = solid.volume()
+        lat = pocket_lattice(model, row, col, pk)
+        pv, pf, _ = block_mesh(lat)
+        subs.append(_manifold(pv, pf, name, "pocket"))
+        inside = lat.copy()
+        inside[:, :, 1] = model.shell.points(*_pocket_uv(lat, model, row, col, pk), model.thickness)
+        void_volume = signed_volume(*block_mesh(inside)[:2])
     labelled = False
+    label_volume = 0.0
     if d.unit.label == "back":
         lab = _label_solid(model, row, col, pk, name)
         if lab is not None:
-            solid = _check(solid - lab, name, "engraving the label")
+            subs.append(lab[0])
+            label_volume = lab[1]
             labelled = True
+    if subs:
+        solid = Manifold.batch_boolean([solid] + subs, OpType.Subtract)
+    solid = _check(solid, name, "the booleans")
     vol_final = solid.volume()
     if vol_final <= 0:
         raise GeometryError(name, "the unit has no volume left")
+    # Verified, not trusted: every received tab must be clear of this unit
+    # (a boolean of nearly coplanar pieces can silently lose volume).
+    for j in received:
+        tv, tf, _ = block_mesh(j.tab)
+        if (solid ^ _manifold(tv, tf, name, "received tab")).volume() > 1e-9 * vol_final:
+            raise _Pinched()
     parts = solid.decompose()
     if len(parts) != 1:
         # Booleans of pieces that meet on a common face can leave zero-volume
@@ -294,8 +309,8 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitRe
         typology=typology(row, col, g.rows, g.columns, g.closed_u),
         vertices=v_final, faces=f32.astype(np.int32), volume=vol_out,
         bbox=(tuple(map(float, v_final.min(0))), tuple(map(float, v_final.max(0)))),
-        removed={"void": vol_notched - vol_voided, "label": vol_voided - vol_final,
-                 "notch_clearance": vol_body_tabs - vol_notched},
+        removed={"void": void_volume, "label": label_volume,
+                 "notch_clearance": signed_volume(v, f) + tab_volume - vol_final - void_volume - label_volume},
         tab_volume=tab_volume, labelled=labelled,
         insertion_direction=tuple(float(x) for x in dirn), tabs=tuple(tabs),
     )

@@ -35,7 +35,8 @@ def text_outline(text: str):
     polys = []
     x = 0.0
     # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES): lay out per word.
-    for word in text.split(" "):
+    words = text.split(" ")
+    for i, word in enumerate(words):
         if word:
             path = TextPath((x, 0.0), word, size=1.0, prop=_font())
             for p in path.to_polygons():
@@ -44,7 +45,8 @@ def text_outline(text: str):
                     p = p[:-1]
                 if len(p) >= 3:
                     polys.append(p)
-            x = path.get_extents().x1
+            if i + 1 < len(words):          # extents are slow: only to place a next word
+                x = path.get_extents().x1
         x += 0.35
     if not polys:
         raise ValueError("empty label")

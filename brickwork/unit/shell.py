@@ -31,9 +31,14 @@ class Shell:
     def gradient_norms(self, u, v, t):
         """(|grad u|, |grad v|) at X(u, v, t): parameter change per millimetre across u / v faces."""
         u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
-        _, su, sv, _ = self.surface.frame(u, v)
-        nu = (self.surface.normal(u + _H, v) - self.surface.normal(u - _H, v)) / (2 * _H)
-        nv = (self.surface.normal(u, v + _H) - self.surface.normal(u, v - _H)) / (2 * _H)
+        # one surface evaluation for the point and its four neighbours (per-call
+        # overhead dominates for the small arrays a unit needs)
+        uu = np.stack([u, u + _H, u - _H, u, u])
+        vv = np.stack([v, v, v, v + _H, v - _H])
+        _, dsu, dsv, n = self.surface.frame(uu, vv)
+        su, sv = dsu[0], dsv[0]
+        nu = (n[1] - n[2]) / (2 * _H)
+        nv = (n[3] - n[4]) / (2 * _H)
         st = (self.sign * t)[..., None]
         xu = su + st * nu
         xv = sv + st * nv

@@ -325,7 +325,7 @@ def main(argv=None) -> int:
             if len(pts) >= 2:
                 (n0, m0), (n1, m1) = pts[0], pts[-1]
                 slope = 1024 * (m1 - m0) / (n1 - n0)
-                verdict = "flat" if m1 <= 1.25 * m0 else "GROWS with N"
+                verdict = "flat" if slope < 1.0 else "GROWS with N"  # KiB per extra unit
                 print(f"  {w} worker(s): {m0:,.0f} MiB at {n0} -> {m1:,.0f} MiB at {n1} units "
                       f"({slope:+.1f} KiB per extra unit): {verdict}")
 

@@ -154,6 +154,9 @@ def install():
         def __init__(self, cs):
             self.cs = cs
 
+        def __getattr__(self, k):
+            return getattr(self.cs, k)
+
         def extrude(self, h):
             with timed("label: CrossSection + extrude"):
                 return TM(force(self.cs.extrude(h), "label: CrossSection + extrude"))

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import queue
 import shutil
 import time
 import uuid
@@ -23,7 +24,14 @@ from .errors import DesignError, OutputError
 from .lengths import factor
 from .typology import TYPOLOGIES, typology, unit_id
 
-BATCH = 16  # units per task: few enough for an even spread, many enough to amortise messaging
+TILE = 4  # tasks are tiles of TILE x TILE cells: neighbours share joint geometry within a task
+
+
+def _tiles(rows: int, columns: int):
+    """Cells in square tiles (row-major inside each tile), tiles in row-major order."""
+    for r0 in range(0, rows, TILE):
+        for c0 in range(0, columns, TILE):
+            yield [(r, c) for r in range(r0, min(r0 + TILE, rows)) for c in range(c0, min(c0 + TILE, columns))]
 
 
 @dataclass(frozen=True)
@@ -39,12 +47,33 @@ class BuildReport:
 _MODEL = None  # the model of the running build, inherited by forked workers
 
 
+def _pin_worker(cpus):
+    """Pool initializer: pin this worker to one CPU of its own.
+
+    manifold3d spreads a boolean over threads, which gains nothing on units
+    this small and makes N workers on N cores fight over them; one CPU each
+    keeps every worker on its own core.
+    """
+    try:
+        cpu = cpus.get(timeout=1.0)
+    except queue.Empty:  # fewer CPUs than workers: leave the scheduler to it
+        return
+    try:
+        os.sched_setaffinity(0, {cpu})
+    except (AttributeError, OSError):  # no affinity on this platform
+        pass
+
+
 def _build_batch(task):
     """Worker: build and write a batch of units; returns their manifest entries."""
     from .export.stl import write_stl
     from .unit.builder import build_unit
 
     units_dir, cells = task
+    # per-process caches (joints, insertion directions) serve one tile; dropping
+    # them keeps a worker's memory flat however many units it builds
+    _MODEL.__dict__.pop("_joints", None)
+    _MODEL.__dict__.pop("_insertion", None)
     out = []
     for row, col in cells:
         u = build_unit(_MODEL, row, col)
@@ -233,7 +262,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
     cells = [(r, c) for r in range(g.rows) for c in range(g.columns)]
     tmp = _prepare(Path(out_dir))
     try:
-        batches = [(str(tmp / "units"), cells[i:i + BATCH]) for i in range(0, len(cells), BATCH)]
+        batches = [(str(tmp / "units"), tile) for tile in _tiles(g.rows, g.columns)]
         workers = workers or os.cpu_count() or 1
         workers = max(1, min(workers, len(batches)))
         _MODEL = model
@@ -248,7 +277,13 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
                 results = map(_build_batch, batches)
                 pool = None
             else:
-                pool = mp.get_context("fork").Pool(workers)
+                ctx = mp.get_context("fork")
+                cpus = ctx.Queue()
+                avail = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+                if len(avail) >= workers:
+                    for cpu in avail[:workers]:
+                        cpus.put(cpu)
+                pool = ctx.Pool(workers, initializer=_pin_worker, initargs=(cpus,))
                 results = pool.imap(_build_batch, batches)
             for res in results:
                 entries.extend(res)

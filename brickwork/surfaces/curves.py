@@ -84,6 +84,18 @@ class ArcLengthCurve:
             dp = p.derivative()
             self._inv = p
             self._dinv = dp
+        # One spline in the arc-length parameter itself, fitted through a dense
+        # sampling of C(t(u)): a single evaluation per call instead of the inverse
+        # map plus the curve (per-call overhead dominates the small arrays a unit
+        # needs). The fit deviates from the composed map by far less than 1e-6 of
+        # the curve's size.
+        dense = int(min(65537, max(4097, 256 * (n - 1) + 1)))
+        ud = np.linspace(0.0, 1.0, dense)
+        cd = self._spline(self._inv(ud))
+        if self.periodic:
+            cd[-1] = cd[0]
+        self._fast = make_interp_spline(ud, cd, k=3, bc_type="periodic" if self.periodic else None)
+        self._dfast = self._fast.derivative()
 
     def _param(self, u):
         u = np.asarray(u, dtype=float)
@@ -94,13 +106,13 @@ class ArcLengthCurve:
     def __call__(self, u) -> np.ndarray:
         """Points (..., 3)."""
         u = self._param(u)
-        t = u if self._inv is None else self._inv(u)
-        return self._spline(t)
+        if self._inv is None:
+            return self._spline(u)
+        return self._fast(u)
 
     def derivative(self, u) -> np.ndarray:
         """dC/du (..., 3); |dC/du| is the curve length (up to the table accuracy)."""
         u = self._param(u)
         if self._inv is None:
             return self._dspline(u)
-        t = self._inv(u)
-        return self._dspline(t) * np.asarray(self._dinv(u))[..., None]
+        return self._dfast(u)

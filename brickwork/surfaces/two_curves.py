@@ -23,6 +23,17 @@ class TwoCurvesSurface(Surface):
     def __init__(self, bottom: ArcLengthCurve, top: ArcLengthCurve):
         self.bottom = bottom
         self.top = top
+        self._both = None
+        if bottom._inv is not None and top._inv is not None and bottom.periodic == top.periodic:
+            # both curves in one 6-coordinate spline: one call gives B and T
+            from scipy.interpolate import make_interp_spline
+
+            ud = np.linspace(0.0, 1.0, max(bottom._fast.t.size, top._fast.t.size))
+            both = np.concatenate([bottom(ud), top(ud)], axis=1)
+            if bottom.periodic:
+                both[-1] = both[0]
+            self._both = make_interp_spline(ud, both, k=3, bc_type="periodic" if bottom.periodic else None)
+            self._dboth = self._both.derivative()
 
     def _evaluate(self, u, v):
         vv = v[..., None]
@@ -33,9 +44,15 @@ class TwoCurvesSurface(Surface):
         v = np.asarray(v, dtype=float)
         u, v = np.broadcast_arrays(u, v)
         vv = v[..., None]
-        b, t = self.bottom(u), self.top(u)
+        if self._both is not None:
+            uq = np.mod(u, 1.0) if self.bottom.periodic else u
+            bt, dbt = self._both(uq), self._dboth(uq)
+            b, t, db, dt = bt[..., :3], bt[..., 3:], dbt[..., :3], dbt[..., 3:]
+        else:
+            b, t = self.bottom(u), self.top(u)
+            db, dt = self.bottom.derivative(u), self.top.derivative(u)
         s = (1 - vv) * b + vv * t
-        su = (1 - vv) * self.bottom.derivative(u) + vv * self.top.derivative(u)
+        su = (1 - vv) * db + vv * dt
         return s, su, t - b
 
 

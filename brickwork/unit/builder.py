@@ -170,7 +170,8 @@ def _closed_manifold(f):
 # surface (two sheets meet), which no STL reader can tell from a hole. The
 # extra growth stays within 0.6 % of the tolerance, well inside the +-3 % the
 # check allows. The same sequence is tried everywhere: output stays deterministic.
-_ATTEMPTS = ((0.0, 0.0), (0.0, 1e-3), (0.02, 0.0), (0.0, 3e-3), (0.05, 2e-3), (0.0, 6e-3), (0.1, 4e-3))
+_ATTEMPTS = ((0.0, 0.0, False), (0.0, 0.0, True), (0.0, 1e-3, True), (0.02, 0.0, True),
+             (0.0, 3e-3, True), (0.05, 2e-3, True), (0.0, 6e-3, True), (0.1, 4e-3, True))
 
 
 class _Pinched(Exception):
@@ -179,16 +180,16 @@ class _Pinched(Exception):
 
 def build_unit(model, row: int, col: int) -> UnitResult:
     """Build, check and round the unit at (row, col)."""
-    for reach, extra in _ATTEMPTS:
+    for reach, extra, merge in _ATTEMPTS:
         try:
-            return _build_unit(model, row, col, reach, extra)
+            return _build_unit(model, row, col, reach, extra, merge)
         except _Pinched:
             continue
     raise GeometryError(unit_id(row, col), "the mesh stays pinched (not closed after float32 rounding) "
                                            "whatever the notch construction; try other rows/columns")
 
 
-def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitResult:
+def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bool = True) -> UnitResult:
     g = model.grid
     d = model.design
     name = unit_id(row, col)
@@ -232,13 +233,16 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float) -> UnitRe
     # the notches' from the balance.
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
     subs = []
-    if cuts:
+    if cuts and merge and len(cuts) > 1:
         # Merge the notch pieces first and drop the hair-thin edges where nearly
         # coplanar pieces cross (moving the notch surface by < 1e-3 mm, 0.3 % of
         # a 0.39 mm tolerance); left in, they end up as vertices a float32 STL
-        # cannot keep apart.
+        # cannot keep apart. (The cheaper first attempt cuts the pieces directly;
+        # the checks below send a unit that needs this here.)
         notch = _check(Manifold.batch_boolean(cuts, OpType.Add), name, "joining the notch pieces")
-        subs.append(notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance) if len(cuts) > 1 else notch)
+        subs.append(notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance))
+    else:
+        subs += cuts
     pk = pocket_region(model, row, col, has, d.unit.void)
     void_volume = 0.0
     if d.unit.void:

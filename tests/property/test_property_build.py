@@ -53,8 +53,6 @@ def test_nurbs_saddle_and_dome_build_and_check(raw):
     _check_design(raw, "surface-quadric")
 
 
-@pytest.mark.xfail(strict=True, reason="finds tests/designs/unit-fell-apart-surface-bulged-wall-01.toml "
-                   "(a notch sweep cuts a thin unit through); open")
 @given(raw=designs(FORMS["surface-bulged-wall"]))
 def test_nurbs_bulged_wall_build_and_check(raw):
     _check_design(raw, "surface-bulged-wall")
@@ -76,7 +74,7 @@ SMALL_DESIGN = {
     "name": "determinism",
     "units": "mm",
     "form": {"kind": "quad", "corners": [[0, 0, 0], [250, 0, 0], [240, 25, 170], [15, -10, 180]]},
-    # 4 x 5 = 20 units: more than one batch of 16, so workers=2 really uses two processes
+    # 4 x 5 = 20 units: two tiles of 4 x 4 cells, so workers=2 really uses two processes
     "grid": {"rows": 4, "columns": 5},
     "unit": {"thickness": 10, "void": True, "label": "back", "allow_unlabelled": True},
     "connectors": {"tolerance": 0.2},
@@ -90,10 +88,10 @@ def _tree(root: Path):
 
 def test_workers_1_and_2_give_identical_files(tmp_path):
     from brickwork.design import load_design
-    from brickwork.pipeline import BATCH, build
+    from brickwork.pipeline import TILE, build
 
     rows, cols = SMALL_DESIGN["grid"]["rows"], SMALL_DESIGN["grid"]["columns"]
-    assert rows * cols > BATCH, "the design must span more than one batch"
+    assert rows * cols > TILE * TILE, "the design must span more than one task"
     path = tmp_path / "design.toml"
     path.write_text(to_toml(SMALL_DESIGN), encoding="utf-8")
     design = load_design(path, {})

@@ -19,8 +19,6 @@ DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 KNOWN_FAILURES: dict[str, str] = {
     "tab-clearance-slightly-tight-two-curves-02.toml":
         "(failed): tabs: A3->B3: clearance 0.1076 mm is too tight (tolerance 0.112232 mm, accepted 0.1089..0.1156 mm)",
-    "unit-fell-apart-surface-bulged-wall-01.toml":
-        "(crashed): GeometryError: unit B1: the unit fell apart into 2 pieces (a notch, pocket or label cut through it)",
 }
 
 

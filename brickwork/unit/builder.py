@@ -75,7 +75,8 @@ def _label_solid(model, row, col, pk, name):
     polys, _ = fitted
     depth = d.unit.label_depth
     over = min(0.5 * (pk.t_top - pk.t_floor), max(1.0, depth))
-    cs = CrossSection(polys, FillRule.EvenOdd)
+    # engraved text needs no finer outline than a hundredth of its height
+    cs = CrossSection(polys, FillRule.EvenOdd).simplify(0.01 * fitted[1])
     solid = cs.extrude(depth + over)
     uc, vc = 0.5 * (pk.u0 + pk.u1), 0.5 * (pk.v0 + pk.v1)
     gu, gv = model.shell.gradient_norms(uc, vc, pk.t_floor)

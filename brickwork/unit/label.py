@@ -21,33 +21,40 @@ def _font():
     return _FONT
 
 
-@lru_cache(maxsize=8192)
+@lru_cache(maxsize=None)
+def _glyph(ch: str):
+    """Contours of one character at unit font size and its advance width (cached: ids reuse
+    the same few dozen characters)."""
+    from matplotlib.textpath import TextPath, TextToPath
+
+    polys = []
+    for p in TextPath((0.0, 0.0), ch, size=1.0, prop=_font()).to_polygons():
+        p = np.asarray(p, dtype=float)
+        if len(p) > 1 and np.allclose(p[0], p[-1]):
+            p = p[:-1]
+        if len(p) >= 3:
+            polys.append(p)
+    width, _, _ = TextToPath().get_text_width_height_descent(ch, _font(), ismath=False)
+    return tuple(polys), width / _font().get_size_in_points()
+
+
 def text_outline(text: str):
-    """Closed glyph contours of ``text`` at unit font size.
+    """Closed glyph contours of ``text`` at unit font size, laid out from cached glyphs.
 
     Returns
     -------
     polygons : tuple of (k, 2) float arrays (even-odd fill gives the glyphs)
     bbox : (x0, y0, x1, y1)
     """
-    from matplotlib.textpath import TextPath
-
     polys = []
     x = 0.0
-    # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES): lay out per word.
-    words = text.split(" ")
-    for i, word in enumerate(words):
-        if word:
-            path = TextPath((x, 0.0), word, size=1.0, prop=_font())
-            for p in path.to_polygons():
-                p = np.asarray(p, dtype=float)
-                if len(p) > 1 and np.allclose(p[0], p[-1]):
-                    p = p[:-1]
-                if len(p) >= 3:
-                    polys.append(p)
-            if i + 1 < len(words):          # extents are slow: only to place a next word
-                x = path.get_extents().x1
-        x += 0.35
+    for ch in text:
+        if ch.isspace():  # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES)
+            x += 0.35
+            continue
+        glyph, advance = _glyph(ch)
+        polys.extend(p + (x, 0.0) for p in glyph)
+        x += advance
     if not polys:
         raise ValueError("empty label")
     allp = np.concatenate(polys)

@@ -169,24 +169,20 @@ def _check_creases(model, degrees: float = 2.0):
         n = surf.normal(Bb, A) if joint_u else surf.normal(A, Bb)
         return _kinked(n, 1, cos_limit) or _kinked(n, 0, cos_limit)
 
-    for r in range(g.rows):
-        for k in list(range(1, g.columns)) + ([0] if g.closed_u else []):
-            if folds(True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1])):
-                raise DesignError(
-                    "grid.columns",
-                    f"the surface folds (a crease, e.g. a polyline corner) where the tab between columns "
-                    f"{k or g.columns} and {k + 1} of row {r + 1} would lie; tabs cannot cross a fold: "
-                    "choose a grid whose tabs stay clear of the corners, or a smooth curve (degree 3)",
-                )
-    for k in range(1, g.rows):
-        for c in range(g.columns):
-            if folds(False, float(g.v[k]), float(g.u[c]), float(g.u[c + 1])):
-                raise DesignError(
-                    "grid.rows",
-                    f"the surface folds (a crease, e.g. a polyline corner) where the tab between rows {k} "
-                    f"and {k + 1} of column {c + 1} would lie; tabs cannot cross a fold: choose a grid "
-                    "whose tabs stay clear of the corners, or a smooth surface (degree 3)",
-                )
+    joints = [("grid.columns", True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1]),
+               f"between columns {k or g.columns} and {k + 1} of row {r + 1}")
+              for r in range(g.rows) for k in list(range(1, g.columns)) + ([0] if g.closed_u else [])]
+    joints += [("grid.rows", False, float(g.v[k]), float(g.u[c]), float(g.u[c + 1]),
+                f"between rows {k} and {k + 1} of column {c + 1}")
+               for k in range(1, g.rows) for c in range(g.columns)]
+    for key, joint_u, centre, lo, hi, where in joints:
+        if folds(joint_u, centre, lo, hi):
+            raise DesignError(
+                key,
+                f"the surface folds (a crease, e.g. a polyline corner) where the tab {where} would lie; "
+                "tabs cannot cross a fold: choose a grid whose tabs stay clear of the corners, or a "
+                "smooth curve or surface (degree 3)",
+            )
 
 
 def _clean_stale(out_dir: Path):

@@ -16,7 +16,7 @@ from scipy.interpolate import NdBSpline
 
 from ..errors import DesignError
 from .base import Surface
-from .validate import as_degree, require
+from .validate import as_numbers, as_degree, require
 
 
 class NurbsSurface(Surface):
@@ -67,12 +67,7 @@ class NurbsSurface(Surface):
 def check_knots(knots, count: int, degree: int, key: str, end_knots_hint: str = "") -> np.ndarray:
     """Validate a full knot vector (count + degree + 1 values); returns it as float array."""
     expected = count + degree + 1
-    if isinstance(knots, (str, bytes)):
-        raise DesignError(key, f"expected a list of {expected} numbers, got {knots!r}")
-    try:
-        k = np.asarray([float(x) for x in knots], dtype=float)
-    except (TypeError, ValueError):
-        raise DesignError(key, f"expected a list of {expected} numbers, got {knots!r}") from None
+    k = as_numbers(knots, key, f"a list of {expected} numbers")
     if len(k) != expected:
         raise DesignError(key, f"expected {expected} values (count {count} + degree {degree} + 1), "
                                f"got {len(k)}{end_knots_hint}")

@@ -56,14 +56,19 @@ def as_points(value, key: str, min_points: int = 2) -> np.ndarray:
     return arr
 
 
+def as_numbers(value, key: str, what: str) -> np.ndarray:
+    """A list of numbers -> float array; DesignError saying ``expected <what>`` otherwise."""
+    if isinstance(value, (str, bytes)):
+        raise DesignError(key, f"expected {what}, got {value!r}")
+    try:
+        return np.asarray([float(c) for c in value], dtype=float)
+    except (TypeError, ValueError):
+        raise DesignError(key, f"expected {what}, got {value!r}") from None
+
+
 def as_point(value, key: str) -> np.ndarray:
     """One 3D point -> (3,) float array."""
-    if isinstance(value, (str, bytes)):
-        raise DesignError(key, f"expected a point [x, y, z], got {value!r}")
-    try:
-        q = np.asarray([float(c) for c in value], dtype=float)
-    except (TypeError, ValueError):
-        raise DesignError(key, f"expected a point [x, y, z] of three numbers, got {value!r}") from None
+    q = as_numbers(value, key, "a point [x, y, z] of three numbers")
     if q.shape != (3,):
         raise DesignError(key, f"expected a point [x, y, z] of three numbers, got {len(q)} values")
     if not np.all(np.isfinite(q)):

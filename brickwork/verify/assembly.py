@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from brickwork.verify.joints import cells_around
 from brickwork.verify.solids import LoadedUnit
 
 PENETRATION_REL_TOL = 1e-9
@@ -57,21 +58,7 @@ def insertion_samples(tolerance_mm: float, diagonal_mm: float, protrusion_mm: fl
 def surrounding(cells: dict[tuple[int, int], str], row: int, col: int, rows: int, columns: int,
                 closed_u: bool) -> list[str]:
     """Ids in the 8 cells around (row, col), columns wrapping when ``closed_u``; each once."""
-    out: list[str] = []
-    me = cells.get((row, col))
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr == 0 and dc == 0:
-                continue
-            rr, cc = row + dr, col + dc
-            if closed_u and columns > 0:
-                cc %= columns
-            if not (0 <= rr < rows and 0 <= cc < columns):
-                continue
-            b = cells.get((rr, cc))
-            if b is not None and b != me and b not in out:
-                out.append(b)
-    return out
+    return cells_around(cells, row, col, rows, columns, closed_u)
 
 
 def _trim(m, box, region, margin):

@@ -16,6 +16,27 @@ SEARCH_FACTOR = 3.0
 SLIVER_FRACTION = 1e-3
 
 
+AROUND = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc)
+
+
+def cells_around(cells: dict, row: int, col: int, rows: int, columns: int, closed_u: bool,
+                 offsets=AROUND) -> list:
+    """Ids of the cells at ``offsets`` from (row, col) that exist (columns wrap when closed_u),
+    each once and never the cell itself."""
+    me = cells.get((row, col))
+    out = []
+    for dr, dc in offsets:
+        rr, cc = row + dr, col + dc
+        if closed_u and columns > 0:
+            cc %= columns
+        if not (0 <= rr < rows and 0 <= cc < columns):
+            continue
+        b = cells.get((rr, cc))
+        if b is not None and b != me and b not in out:
+            out.append(b)
+    return out
+
+
 def grid_pairs(cells: dict[tuple[int, int], str], rows: int, columns: int, closed_u: bool):
     """Unordered pairs of ids of grid neighbours, each pair once, in a stable order.
 
@@ -26,15 +47,7 @@ def grid_pairs(cells: dict[tuple[int, int], str], rows: int, columns: int, close
     seen: set[frozenset] = set()
     pairs: list[tuple[str, str]] = []
     for (r, c), a in sorted(cells.items()):
-        for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
-            rr, cc = r + dr, c + dc
-            if closed_u and columns > 0:
-                cc %= columns
-            if not (0 <= rr < rows and 0 <= cc < columns):
-                continue
-            b = cells.get((rr, cc))
-            if b is None or b == a:
-                continue
+        for b in cells_around(cells, r, c, rows, columns, closed_u, ((0, 1), (1, 0), (1, 1), (1, -1))):
             key = frozenset((a, b))
             if key not in seen:
                 seen.add(key)

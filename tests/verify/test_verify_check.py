@@ -11,7 +11,7 @@ from brickwork.export.manifest import write_manifest
 from brickwork.verify.check import run_check
 from brickwork.verify.joints import grid_pairs
 
-from conftest import TOL  # noqa: E402  (tests/verify/conftest.py)
+TOL = 0.2  # the tolerance of the hand-built folders in tests/verify/conftest.py
 
 
 def _fails(report, family):

@@ -8,6 +8,7 @@ a build that died is removed by the next build of the same output.
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import queue
@@ -240,10 +241,8 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
     """Build every unit of ``design`` into ``out_dir`` (see module docstring)."""
     global _MODEL
     from .design import design_to_dict
-    from .export.manifest import write_manifest
+    from .export.manifest import dumps_unit, write_manifest_streamed
     from .model import Model
-    from .unit.block import signed_volume
-    from .unit.connectors import connector_sizes
 
     start = time.perf_counter()
     model = Model(design)
@@ -267,7 +266,8 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
             from tqdm import tqdm
 
             bar = tqdm(total=len(cells), unit="unit", desc="building", leave=False)
-        entries = []
+        acc = _Totals(model, design)
+        lines = tmp / ".units.jsonl"   # manifest entries, streamed to disk in placement order
         try:
             if workers == 1:
                 results = map(_build_batch, batches)
@@ -281,10 +281,20 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
                         cpus.put(cpu)
                 pool = ctx.Pool(workers, initializer=_pin_worker, initargs=(cpus,))
                 results = pool.imap(_build_batch, batches)
-            for res in results:
-                entries.extend(res)
-                if bar is not None:
-                    bar.update(len(res))
+            pending = {}
+            with open(lines, "w", encoding="utf-8") as fh:
+                for res in results:
+                    for e in res:
+                        e = acc.add(e)
+                        pending[e["order"]] = e
+                    # tiles finish in order, so at most one band of rows waits here
+                    while acc.written in pending:
+                        fh.write(json.dumps(dumps_unit(pending.pop(acc.written))) + "\n")
+                        acc.written += 1
+                    if bar is not None:
+                        bar.update(len(res))
+            if pending or acc.written != len(cells):
+                raise RuntimeError("internal error: units missing from the build")
             if pool is not None:
                 pool.close()
                 pool.join()
@@ -294,63 +304,76 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
             if workers > 1 and pool is not None:
                 pool.terminate()
             _MODEL = None
-        manifest = _manifest(model, design, entries, design_to_dict(design), signed_volume, connector_sizes)
-        write_manifest(tmp / "manifest.json", manifest)
+
+        def unit_texts():
+            with open(lines, encoding="utf-8") as fh:
+                for line in fh:
+                    yield json.loads(line)
+
+        write_manifest_streamed(tmp / "manifest.json", acc.header(design_to_dict(design)), unit_texts())
+        lines.unlink()
         _swap(tmp, Path(out_dir))
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    counts = {t: 0 for t in TYPOLOGIES}
-    for e in entries:
-        counts[e["typology"]] += 1
-    volume_mm3 = sum(e["volume"] for e in entries) * factor(design.output_units) ** 3
-    return BuildReport(len(entries), {k: v for k, v in counts.items() if v}, volume_mm3,
-                       time.perf_counter() - start, Path(out_dir), notes)
+    counts = {t: n for t, n in acc.counts.items() if n}
+    volume_mm3 = acc.totals["volume"] * factor(design.output_units) ** 3
+    return BuildReport(acc.written, counts, volume_mm3, time.perf_counter() - start, Path(out_dir), notes)
 
 
-def _manifest(model, design, entries, design_dict, signed_volume, connector_sizes):
-    g = model.grid
-    k3 = factor(design.output_units) ** 3
-    shell = 0.0
-    for r in range(g.rows):
-        for c in range(g.columns):
-            v, f = model.cell_mesh(r, c)
-            shell += signed_volume(v, f)
-    units = []
-    for e in sorted(entries, key=lambda e: model.order(e["row"], e["column"])):
+class _Totals:
+    """Turns worker results into manifest entries and keeps the running totals."""
+
+    def __init__(self, model, design):
+        from .unit.block import signed_volume
+
+        self.model = model
+        self.k3 = factor(design.output_units) ** 3
+        self.written = 0
+        self.counts = {t: 0 for t in TYPOLOGIES}
+        g = model.grid
+        shell = sum(signed_volume(*model.cell_mesh(r, c)) for r in range(g.rows) for c in range(g.columns))
+        self.totals = {"units": 0, "volume": 0.0, "shell_volume": shell / self.k3, "removed_void": 0.0,
+                       "removed_label": 0.0, "notch_clearance": 0.0}
+
+    def add(self, e: dict) -> dict:
+        model, k3, g = self.model, self.k3, self.model.grid
         r, c = e["row"], e["column"]
         removed = e.pop("removed")
-        tab = e.pop("tab_volume")
+        tab = e.pop("tab_volume") / k3
         e["removed"] = {"void": removed["void"] / k3, "label": removed["label"] / k3,
                         "notch": removed["notch_clearance"] / k3}
-        e["tab_volume"] = tab / k3
         e["removed"]["notch_clearance"] = e["removed"]["notch"]
+        e["tab_volume"] = tab
         e.update(file=f"units/{e['id']}.stl", neighbours=_neighbours(model, r, c), order=model.order(r, c))
         assert e["typology"] == typology(r, c, g.rows, g.columns, g.closed_u)
-        units.append(e)
-    p, root = connector_sizes(model)
-    totals = {
-        "units": len(units),
-        "volume": sum(u["volume"] for u in units),
-        "shell_volume": shell / k3,
-        "removed_void": sum(u["removed"]["void"] for u in units),
-        "removed_label": sum(u["removed"]["label"] for u in units),
+        t = self.totals
+        t["units"] += 1
+        t["volume"] += e["volume"]
+        t["removed_void"] += e["removed"]["void"]
+        t["removed_label"] += e["removed"]["label"]
         # notch material removed beyond the tab that fills it: clearances and insertion paths
-        "notch_clearance": sum(u["removed"]["notch"] for u in units) - sum(u["tab_volume"] for u in units),
-    }
-    ring = None
-    if g.closed_u:
-        ring = ("each row closes with its last unit: its right tab slides down into a groove that is "
-                "open at the top of the row's first unit")
-    return {
-        "brickwork_version": __version__,
-        "length_unit": design.output_units,
-        "design": design_dict,
-        "grid": {"rows": g.rows, "columns": g.columns, "closed_u": bool(g.closed_u),
-                 "u": [float(x) for x in g.u], "v": [float(x) for x in g.v]},
-        "connectors": {"protrusion_mm": p, "root_mm": root,
-                       "tolerance_mm": design.connectors.tolerance},
-        "assembly": {"order": "bottom row first, left to right", "ring_closure": ring},
-        "totals": totals,
-        "units": units,
-    }
+        t["notch_clearance"] += e["removed"]["notch"] - tab
+        self.counts[e["typology"]] += 1
+        return e
+
+    def header(self, design_dict: dict) -> dict:
+        from .unit.connectors import connector_sizes
+
+        model, g = self.model, self.model.grid
+        p, root = connector_sizes(model)
+        ring = None
+        if g.closed_u:
+            ring = ("each row closes with its last unit: its right tab slides down into a groove that is "
+                    "open at the top of the row's first unit")
+        return {
+            "brickwork_version": __version__,
+            "length_unit": model.design.output_units,
+            "design": design_dict,
+            "grid": {"rows": g.rows, "columns": g.columns, "closed_u": bool(g.closed_u),
+                     "u": [float(x) for x in g.u], "v": [float(x) for x in g.v]},
+            "connectors": {"protrusion_mm": p, "root_mm": root,
+                           "tolerance_mm": model.design.connectors.tolerance},
+            "assembly": {"order": "bottom row first, left to right", "ring_closure": ring},
+            "totals": self.totals,
+        }

@@ -51,6 +51,37 @@ def dumps_manifest(manifest: dict) -> str:
     return json.dumps(to_jsonable(manifest), sort_keys=True, indent=1, allow_nan=False) + "\n"
 
 
+def write_manifest_streamed(path, header: dict, unit_lines) -> None:
+    """Write the manifest ``{**header, "units": [...]}`` with the units streamed.
+
+    ``unit_lines`` yields each unit already encoded by :func:`dumps_unit`, in
+    order; nothing but one unit is held in memory. The text is byte-identical
+    to ``write_manifest(path, {**header, "units": units})`` ("units" sorts after
+    every header key).
+    """
+    path = Path(path)
+    if any(k >= "units" for k in header):
+        raise ValueError("header keys must sort before 'units'")
+    head = json.dumps(to_jsonable({**header, "units": []}), sort_keys=True, indent=1, allow_nan=False)
+    assert head.endswith(' "units": []\n}')
+    try:
+        with open(path, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(head[: -len("[]\n}")] + "[")
+            first = True
+            for text in unit_lines:
+                fh.write(("\n" if first else ",\n") + text)
+                first = False
+            fh.write("\n ]\n}\n" if not first else "]\n}\n")
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+
+
+def dumps_unit(unit: dict) -> str:
+    """One unit as it stands inside the manifest's "units" list (indented two levels)."""
+    text = json.dumps(to_jsonable(unit), sort_keys=True, indent=1, allow_nan=False)
+    return "\n".join("  " + line for line in text.splitlines())
+
+
 def write_manifest(path, manifest: dict) -> None:
     """Write ``manifest`` as deterministic JSON (sorted keys, indent 1, 9 significant digits).
 

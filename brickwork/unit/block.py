@@ -11,6 +11,8 @@ which is what keeps neighbouring units free of gaps and overlaps.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 # face tags, in the order faces are emitted
@@ -36,6 +38,35 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
+@lru_cache(maxsize=512)
+def _topology(A: int, B: int, C: int):
+    """Triangles, face tags and used lattice points of an A x B x C block (shape only: cached)."""
+    index = np.arange(A * B * C).reshape(A, B, C)
+    # Orientation: for a right-handed lattice (det[Xa, Xb, Xc] > 0) the face
+    # a = max, spanned by (b, c), has outward normal Xb x Xc: not flipped.
+    faces, tags = [], []
+    spec = [
+        (A_MIN, index[0, :, :], True), (A_MAX, index[-1, :, :], False),
+        (B_MIN, index[:, 0, :], False), (B_MAX, index[:, -1, :], True),
+        (C_MIN, index[:, :, 0], True), (C_MAX, index[:, :, -1], False),
+    ]
+    for tag, idx, flip in spec:
+        t = _grid_tris(idx, flip)
+        faces.append(t)
+        tags.append(np.full(len(t), tag, dtype=np.int8))
+    f = np.concatenate(faces)
+    tg = np.concatenate(tags)
+    used = None
+    if min(A, B, C) > 2:  # otherwise every lattice point lies on a face
+        used = np.unique(f)
+        remap = np.full(A * B * C, -1, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        f = remap[f]
+    for a in (f, tg) + (() if used is None else (used,)):
+        a.flags.writeable = False
+    return f, tg, used
+
+
 def block_mesh(x: np.ndarray):
     """Boundary mesh of a structured block.
 
@@ -54,31 +85,9 @@ def block_mesh(x: np.ndarray):
         Which face of the block each triangle belongs to (A_MIN ... C_MAX).
     """
     A, B, C, _ = x.shape
-    index = np.arange(A * B * C).reshape(A, B, C)
-    # Orientation: for a right-handed lattice (det[Xa, Xb, Xc] > 0) the face
-    # a = max, spanned by (b, c), has outward normal Xb x Xc: not flipped.
-    faces, tags = [], []
-    spec = [
-        (A_MIN, index[0, :, :], True), (A_MAX, index[-1, :, :], False),
-        (B_MIN, index[:, 0, :], False), (B_MAX, index[:, -1, :], True),
-        (C_MIN, index[:, :, 0], True), (C_MAX, index[:, :, -1], False),
-    ]
-    for tag, idx, flip in spec:
-        t = _grid_tris(idx, flip)
-        faces.append(t)
-        tags.append(np.full(len(t), tag, dtype=np.int8))
-    f = np.concatenate(faces)
-    tg = np.concatenate(tags)
+    f, tg, used = _topology(A, B, C)
     flat = x.reshape(-1, 3)
-    if min(A, B, C) == 2:
-        # every lattice point lies on a face: nothing to drop
-        v = np.ascontiguousarray(flat, dtype=np.float64)
-    else:
-        used = np.unique(f)
-        remap = np.full(A * B * C, -1, dtype=np.int64)
-        remap[used] = np.arange(len(used))
-        v = np.ascontiguousarray(flat[used], dtype=np.float64)
-        f = remap[f]
+    v = np.ascontiguousarray(flat if used is None else flat[used], dtype=np.float64)
     if signed_volume(v, f) < 0:
-        f = f[:, ::-1].copy()
-    return v, f, tg
+        f = f[:, ::-1]
+    return v, np.ascontiguousarray(f), tg

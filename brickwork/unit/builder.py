@@ -152,7 +152,7 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
         push /= np.linalg.norm(push, axis=1, keepdims=True)
         ulp = np.spacing(np.abs(v64[idx]).max(axis=1).astype(np.float32)).astype(np.float64)
         v32[idx] = (v64[idx] - push * (step * ulp)[:, None]).astype(np.float32)
-    raise _Pinched()  # could not keep every vertex inside: retried with another construction
+    raise _Pinched("float32 rounding could not keep every interface vertex inside the unit")
 
 
 def _closed_manifold(f):
@@ -176,18 +176,22 @@ _ATTEMPTS = ((0.0, 0.0, False), (0.0, 0.0, True), (0.0, 1e-3, True), (0.02, 0.0,
 
 
 class _Pinched(Exception):
-    pass
+    """This construction of the unit failed a check; the next attempt may pass."""
+
+    def __init__(self, why: str = "the mesh is pinched (not closed after float32 rounding)"):
+        super().__init__(why)
+        self.why = why
 
 
 def build_unit(model, row: int, col: int) -> UnitResult:
     """Build, check and round the unit at (row, col)."""
+    why = ""
     for reach, extra, merge in _ATTEMPTS:
         try:
             return _build_unit(model, row, col, reach, extra, merge)
-        except _Pinched:
-            continue
-    raise GeometryError(unit_id(row, col), "the mesh stays pinched (not closed after float32 rounding) "
-                                           "whatever the notch construction; try other rows/columns")
+        except _Pinched as failed:
+            why = failed.why
+    raise GeometryError(unit_id(row, col), f"{why}, whatever the notch construction; try other rows/columns")
 
 
 def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bool = True) -> UnitResult:
@@ -272,7 +276,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     for j in received:
         tv, tf, _ = block_mesh(j.tab)
         if (solid ^ _manifold(tv, tf, name, "received tab")).volume() > 1e-9 * vol_final:
-            raise _Pinched()
+            raise _Pinched("a neighbour's tab would collide with the unit (its notch came out short)")
     parts = solid.decompose()
     if len(parts) != 1:
         # Booleans of pieces that meet on a common face can leave zero-volume
@@ -281,8 +285,8 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         vols = np.array([abs(q.volume()) for q in parts])
         k = int(np.argmax(vols))
         if vols.sum() - vols[k] > 1e-9 * vols[k]:
-            raise GeometryError(name, f"the unit fell apart into {len(parts)} pieces "
-                                      "(a notch, pocket or label cut through it)")
+            raise _Pinched(f"the unit fell apart into {len(parts)} pieces "
+                           "(a notch, pocket or label cut through it)")
         solid = parts[k]
 
     out = solid.to_mesh64()
@@ -300,12 +304,12 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
     f32 = f32[ok]
     if not _closed_manifold(f32):
-        raise _Pinched()
+        raise _Pinched("the mesh is not closed after float32 rounding (a pinched edge)")
     # what a reader of the STL gets must be one valid solid
     check = Manifold(Mesh64(vert_properties=np.array(uniq, dtype=np.float64),
                             tri_verts=np.array(f32, dtype=np.uint64)))
     if check.status().name != "NoError" or len(check.decompose()) != 1:
-        raise _Pinched()
+        raise _Pinched("the float32 mesh is not one valid solid")
     v_final = np.ascontiguousarray(uniq, dtype=np.float32)
     vol_out = signed_volume(v_final.astype(np.float64), f32)
     dirn = insertion_direction(model, row, col)

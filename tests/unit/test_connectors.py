@@ -10,7 +10,7 @@ from manifold3d import Manifold, Mesh64
 
 from brickwork.design import load_design
 from brickwork.model import Model
-from brickwork.unit.block import A_MAX, A_MIN, B_MIN, block_mesh
+from brickwork.unit.block import A_MIN, B_MIN, block_mesh
 from brickwork.unit.connectors import insertion_direction, joint, notch_pieces
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import multiprocessing as mp
 import os
-import queue
 import shutil
 import time
 import uuid
@@ -53,14 +52,16 @@ def _pin_worker(cpus):
 
     manifold3d spreads a boolean over threads, which gains nothing on units
     this small and makes N workers on N cores fight over them; one CPU each
-    keeps every worker on its own core.
+    keeps every worker on its own core. The CPU follows from the worker's
+    index in the pool (no queue: a queue's feeder thread does not survive a
+    fork cleanly).
     """
-    try:
-        cpu = cpus.get(timeout=1.0)
-    except queue.Empty:  # fewer CPUs than workers: leave the scheduler to it
+    if not cpus:
         return
+    identity = mp.current_process()._identity
+    index = identity[0] - 1 if identity else 0
     try:
-        os.sched_setaffinity(0, {cpu})
+        os.sched_setaffinity(0, {cpus[index % len(cpus)]})
     except (AttributeError, OSError):  # no affinity on this platform
         pass
 
@@ -128,16 +129,7 @@ def _check_tolerance(model):
         )
 
 
-def _kinked(n: np.ndarray, axis: int, cos_limit: float) -> bool:
-    """True where one step between unit normals turns past the limit and far more than its
-    neighbours do: a fold, not the steady turning of a smooth curve."""
-    n = np.moveaxis(n, axis, -2)
-    turn = np.arccos(np.clip(np.einsum("...ij,...ij->...i", n[..., 1:, :], n[..., :-1, :]), -1, 1))
-    typical = np.median(turn, axis=-1, keepdims=True)
-    return bool(((turn > np.arccos(cos_limit)) & (turn > 5.0 * typical + 1e-12)).any())
-
-
-def _check_creases(model, degrees: float = 2.0):
+def _check_creases(model, degrees: float = 0.5):
     """Tabs cannot cross a crease: refuse folds of the surface where tabs lie.
 
     Around every joint, over the stretch its tab and notch occupy (the middle
@@ -146,6 +138,7 @@ def _check_creases(model, degrees: float = 2.0):
     turning by the fold's angle, far more than the steps beside it.
     """
     from .unit.connectors import connector_sizes
+    from .unit.shell import kinked
 
     g = model.grid
     surf = model.surface
@@ -168,7 +161,7 @@ def _check_creases(model, degrees: float = 2.0):
             b = np.clip(b, 0.0, 1.0)
         A, Bb = np.meshgrid(a, b, indexing="ij")
         n = surf.normal(Bb, A) if joint_u else surf.normal(A, Bb)
-        return _kinked(n, 1, cos_limit) or _kinked(n, 0, cos_limit)
+        return kinked(n, 1, cos_limit) or kinked(n, 0, cos_limit)
 
     joints = [("grid.columns", True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1]),
                f"between columns {k or g.columns} and {k + 1} of row {r + 1}")
@@ -274,11 +267,8 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
                 pool = None
             else:
                 ctx = mp.get_context("fork")
-                cpus = ctx.Queue()
                 avail = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
-                if len(avail) >= workers:
-                    for cpu in avail[:workers]:
-                        cpus.put(cpu)
+                cpus = tuple(avail) if len(avail) >= workers else ()
                 pool = ctx.Pool(workers, initializer=_pin_worker, initargs=(cpus,))
                 results = pool.imap(_build_batch, batches)
             pending = {}

@@ -63,14 +63,19 @@ def _label_solid(model, row, col, pk, name):
     """Engraved label as a manifold warped onto the pocket floor / back face, or None."""
     d = model.design
     fitted = fit_label(name, pk.width, pk.height, d.unit.label_min_height)
+    if fitted is not None and _label_area_folds(model, pk):
+        fitted = None
+        why = "its area crosses a fold of the surface (e.g. a polyline corner)"
+    else:
+        why = (f"{pk.width:.1f} x {pk.height:.1f} mm free, text at least "
+               f"{d.unit.label_min_height} mm tall")
     if fitted is None:
         if d.unit.allow_unlabelled:
             return None
         raise DesignError(
             "unit.label",
-            f"label {name!r} does not fit on unit {name} ({pk.width:.1f} x {pk.height:.1f} mm free, "
-            f"text at least {d.unit.label_min_height} mm tall); lower unit.label_min_height, use fewer "
-            "rows/columns, or set unit.allow_unlabelled = true to leave such units unlabelled",
+            f"label {name!r} does not fit on unit {name} ({why}); lower unit.label_min_height, use "
+            "fewer rows/columns, or set unit.allow_unlabelled = true to leave such units unlabelled",
         )
     polys, _ = fitted
     depth = d.unit.label_depth
@@ -100,6 +105,16 @@ def _pocket_uv(lat, model, row, col, pk):
     """(u, v) parameter grids of a pocket lattice (as pocket_lattice lays them out)."""
     A, B = lat.shape[:2]
     return np.meshgrid(np.linspace(pk.u0, pk.u1, A), np.linspace(pk.v0, pk.v1, B), indexing="ij")
+
+
+def _label_area_folds(model, pk) -> bool:
+    """A label warped across a fold would fold onto itself: look for one in its area."""
+    from .shell import kinked
+
+    U, V = np.meshgrid(np.linspace(pk.u0, pk.u1, 17), np.linspace(pk.v0, pk.v1, 17), indexing="ij")
+    n = model.surface.normal(U, V)
+    cos_limit = np.cos(np.radians(0.5))
+    return kinked(n, 0, cos_limit) or kinked(n, 1, cos_limit)
 
 
 def _shared_mask(model, row, col, tags):

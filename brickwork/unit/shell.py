@@ -48,3 +48,13 @@ class Shell:
         det = guu * gvv - guv * guv
         det = np.where(det > 0, det, np.nan)
         return np.sqrt(gvv / det), np.sqrt(guu / det)
+
+
+def kinked(normals: np.ndarray, axis: int, cos_limit: float) -> bool:
+    """True where one step between unit normals along ``axis`` turns past the limit and far
+    more than its neighbours do: a fold (a polyline corner), not the steady turning of a
+    smooth curve."""
+    n = np.moveaxis(normals, axis, -2)
+    turn = np.arccos(np.clip(np.einsum("...ij,...ij->...i", n[..., 1:, :], n[..., :-1, :]), -1, 1))
+    typical = np.median(turn, axis=-1, keepdims=True)
+    return bool(((turn > np.arccos(cos_limit)) & (turn > 5.0 * typical + 1e-12)).any())

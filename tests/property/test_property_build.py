@@ -41,8 +41,6 @@ def test_quad_edges_build_and_check(raw):
     _check_design(raw, "quad-edges")
 
 
-@pytest.mark.xfail(strict=True, reason="finds tests/designs/tab-clearance-slightly-tight-two-curves-02.toml "
-                   "(a top tab at 96 % of its clearance on a leaning two-curves wall); open")
 @given(raw=designs(FORMS["two-curves"]))
 def test_two_curves_build_and_check(raw):
     _check_design(raw, "two-curves")

@@ -16,10 +16,7 @@ from property_designs import build_and_check
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
-KNOWN_FAILURES: dict[str, str] = {
-    "tab-clearance-slightly-tight-two-curves-02.toml":
-        "(failed): tabs: A3->B3: clearance 0.1076 mm is too tight (tolerance 0.112232 mm, accepted 0.1089..0.1156 mm)",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 def _cases():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import sys
 from pathlib import Path
 
 HELP = "check a built output folder (files, fit, totals)"
@@ -14,14 +15,15 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("check", help=HELP, description=HELP.capitalize() + ".")
     p.add_argument("out", metavar="OUT", help="output folder written by 'brickwork build'")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
     return p
 
 
-def run_check(out_dir: Path):
+def run_check(out_dir: Path, progress: bool = False):
     """Call ``brickwork.verify.check.run_check`` (imported here, lazily)."""
     module = importlib.import_module("brickwork.verify.check")
-    return module.run_check(out_dir)
+    return module.run_check(out_dir, progress=progress)
 
 
 def _plain(value):
@@ -46,7 +48,8 @@ def _fmt(value) -> str:
 
 
 def run(args) -> int:
-    report = run_check(Path(args.out))
+    progress = not getattr(args, "no_progress", False) and sys.stderr.isatty()
+    report = run_check(Path(args.out), progress=progress)
     figures = dict(report.figures or {})
     failures = list(report.failures or [])
     if args.json:

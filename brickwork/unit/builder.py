@@ -21,6 +21,7 @@ from .void import pocket_lattice, pocket_region
 
 
 _NOTCH_SIMPLIFY = 2.5e-3  # x tolerance
+_LABEL_EDGE_MM = 1.0       # shortest edge the label is refined to before warping
 _BODY_FACE = 1 << 30  # manifold keeps face ids as 32-bit integers
 
 
@@ -96,7 +97,13 @@ def _label_solid(model, row, col, pk, name):
         p = np.asarray(p)
         return shell.points(uc + sx * p[:, 0], vc + sy * p[:, 1], t_base + p[:, 2])
 
-    solid = solid.warp_batch(warp)
+    # edges no longer than the cell's lattice steps (which keep the chord tolerance)
+    # first, so that the warped caps follow the curved face instead of cutting
+    # chords under it (which would leave islands of material in the letters)
+    lat = model.cell_lattice(row, col)[:, :, 1]
+    step = min(np.linalg.norm(np.diff(lat, axis=0), axis=-1).mean(),
+               np.linalg.norm(np.diff(lat, axis=1), axis=-1).mean())
+    solid = solid.refine_to_length(max(step, _LABEL_EDGE_MM)).warp_batch(warp)
     # engraved volume: the glyph area times the depth below the floor (the rest is in the pocket)
     return _check(solid, name, "label"), cs.area() * depth
 

@@ -10,6 +10,7 @@ from functools import lru_cache
 import numpy as np
 
 _FONT = None
+MAX_TEXT_HEIGHT_MM = 10.0   # big enough to read across a room; larger only costs triangles
 
 
 def _font():
@@ -76,7 +77,7 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     tw, th = x1 - x0, y1 - y0
     along = min(0.8 * height / th, 0.85 * width / tw)
     turned = min(0.8 * width / th, 0.85 * height / tw)
-    scale = max(along, turned)
+    scale = min(max(along, turned), MAX_TEXT_HEIGHT_MM / th)
     if scale * th < min_height:
         return None
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2

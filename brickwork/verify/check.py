@@ -99,11 +99,21 @@ class NominalCells:
 
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Area-weighted unit vertex normals (n, 3) of a closed outward mesh."""
+    """Angle-weighted unit vertex normals (n, 3) of a closed outward mesh.
+
+    Angle weights make every face meeting at a vertex count by the corner it
+    spans, whatever its area or triangulation, so moving the vertices along
+    these normals moves every face of a box-like cell inwards (area weights let
+    one big face dominate and barely move the small ones).
+    """
     fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
     vn = np.zeros_like(V)
     for k in range(3):
-        np.add.at(vn, F[:, k], fn)
+        a = V[F[:, (k + 1) % 3]] - V[F[:, k]]
+        b = V[F[:, (k + 2) % 3]] - V[F[:, k]]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300)
+        np.add.at(vn, F[:, k], fn * np.arccos(np.clip(cos, -1.0, 1.0))[:, None])
     length = np.linalg.norm(vn, axis=1)
     length[length == 0] = 1.0
     return vn / length[:, None]
@@ -222,7 +232,10 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         # (symbolic perturbation), which would touch B and read as zero clearance.
         # The inset trims only the tab root; the clearance is measured at the tab's
         # sides and tip, which lie away from the cell boundary.
-        inset = CELL_INSET * tol
+        # ... and by more than the float32 rounding of the files' coordinates
+        reach = max((float(np.abs(u.V).max()) for u in units.values() if u.V is not None), default=0.0)
+        ulp = float(np.spacing(np.float32(reach / f))) * f   # mm, in the files' own unit
+        inset = max(CELL_INSET * tol, 16.0 * ulp)
 
         def receiving_cell(row, col):
             return cells.manifold(row, col, inset)

@@ -290,7 +290,7 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     Aa = np.broadcast_to(A[:, None, :], bl.shape)
     Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
     u, v = uv(Aa, bl)
-    tab = shell.points(u, v, Tb)  # (na+1, 3, 2, 3)
+    tab = shell.points(u, v, Tb)  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
     notch = _grown(tab, tol)
 
@@ -305,16 +305,6 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     j = Joint(side, owner, receiver, tab, notch, sweep, length, tol)
     cache[key] = j
     return j
-
-
-def tab_manifold(j: Joint):
-    from manifold3d import Manifold, Mesh64
-
-    from .block import block_mesh
-
-    v, f, _ = block_mesh(j.tab)
-    m = Manifold(Mesh64(vert_properties=np.array(v), tri_verts=np.array(f, dtype=np.uint64)))
-    return m
 
 
 def notch_pieces(j: Joint, reach: float = 0.02, extra: float = 0.0):

@@ -112,6 +112,30 @@ def _segments_needed(surface, sign, thickness, breaks, along_u, chord_tol, dense
     return np.clip(np.ceil(need).astype(int), 1, MAX_SEGMENTS)
 
 
+def _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tol):
+    """Refine columns and rows where a facet's diagonal leaves the surface.
+
+    A twisted cell (a non-planar quad, a saddle) is not flat between its
+    isocurves: the two triangles of a facet meet the true surface only along
+    their edges, and its middle stands off by |X_uv| du dv / 4. Both directions
+    of such cells are split until that stays within the chord tolerance.
+    """
+    for _ in range(3):
+        worst = np.zeros((len(u) - 1, len(v) - 1))
+        s, _, _, n = surface.frame(u[:, None], v[None, :])
+        for t in (0.0, thickness):
+            x = s + sign * t * n
+            d = x[1:, 1:] - x[1:, :-1] - x[:-1, 1:] + x[:-1, :-1]   # ~ X_uv du dv per cell
+            worst = np.maximum(worst, np.linalg.norm(d, axis=-1))
+        sag = worst / (4.0 * nu[:, None] * nv[None, :])
+        if sag.max() <= chord_tol:
+            break
+        k = np.ceil(np.sqrt(np.maximum(sag / chord_tol, 1.0))).astype(int)
+        nu = np.minimum(np.maximum(nu, nu * k.max(axis=1)), MAX_SEGMENTS)
+        nv = np.minimum(np.maximum(nv, nv * k.max(axis=0)), MAX_SEGMENTS)
+    return nu, nv
+
+
 def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, sign: float,
               chord_tolerance: float) -> Grid:
     """Divide ``surface`` into a Grid (see module docstring)."""
@@ -124,6 +148,7 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
         v = np.linspace(0.0, 1.0, rows + 1)
     nu = _segments_needed(surface, sign, thickness, u, True, chord_tolerance)
     nv = _segments_needed(surface, sign, thickness, v, False, chord_tolerance)
+    nu, nv = _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
 
     def lattice(breaks, counts):
         vals = []

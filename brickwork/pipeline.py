@@ -161,7 +161,14 @@ def _check_creases(model, degrees: float = 0.5):
             b = np.clip(b, 0.0, 1.0)
         A, Bb = np.meshgrid(a, b, indexing="ij")
         n = surf.normal(Bb, A) if joint_u else surf.normal(A, Bb)
-        return kinked(n, 1, cos_limit) or kinked(n, 0, cos_limit)
+        if kinked(n, 1, cos_limit) or kinked(n, 0, cos_limit):
+            return True
+        # a corner in the plane of the surface (a polyline bent within the wall) does
+        # not turn the normals but does bend the edge a tab runs along
+        x = surf.evaluate(Bb, A) if joint_u else surf.evaluate(A, Bb)
+        tangent = np.diff(x, axis=0)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=-1, keepdims=True), 1e-300)
+        return kinked(tangent, 0, cos_limit)
 
     joints = [("grid.columns", True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1]),
                f"between columns {k or g.columns} and {k + 1} of row {r + 1}")
@@ -173,8 +180,8 @@ def _check_creases(model, degrees: float = 0.5):
         if folds(joint_u, centre, lo, hi):
             raise DesignError(
                 key,
-                f"the surface folds (a crease, e.g. a polyline corner) where the tab {where} would lie; "
-                "tabs cannot cross a fold: choose a grid whose tabs stay clear of the corners, or a "
+                f"the surface folds or bends sharply (a crease, or a polyline corner) where the tab {where} would lie; "
+                "tabs cannot cross a corner: choose a grid whose tabs stay clear of the corners, or a "
                 "smooth curve or surface (degree 3)",
             )
 

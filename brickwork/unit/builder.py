@@ -108,12 +108,6 @@ def _label_solid(model, row, col, pk, name):
     return _check(solid, name, "label"), cs.area() * depth
 
 
-def _pocket_uv(lat, model, row, col, pk):
-    """(u, v) parameter grids of a pocket lattice (as pocket_lattice lays them out)."""
-    A, B = lat.shape[:2]
-    return np.meshgrid(np.linspace(pk.u0, pk.u1, A), np.linspace(pk.v0, pk.v1, B), indexing="ij")
-
-
 def _label_area_folds(model, pk) -> bool:
     """A label warped across a fold would fold onto itself: look for one in its area."""
     from .shell import kinked
@@ -274,11 +268,9 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     void_volume = 0.0
     if d.unit.void:
         lat = pocket_lattice(model, row, col, pk)
-        pv, pf, _ = block_mesh(lat)
+        pv, pf, _ = block_mesh(lat[:, :, [0, 2]])
         subs.append(_manifold(pv, pf, name, "pocket"))
-        inside = lat.copy()
-        inside[:, :, 1] = model.shell.points(*_pocket_uv(lat, model, row, col, pk), model.thickness)
-        void_volume = signed_volume(*block_mesh(inside)[:2])
+        void_volume = signed_volume(*block_mesh(lat[:, :, [0, 1]])[:2])
     labelled = False
     label_volume = 0.0
     if d.unit.label == "back":

@@ -98,9 +98,12 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
 
 
 def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
-    """(A, B, 2, 3) lattice of the pocket block, as dense as the cell's lattice."""
+    """(A, B, 3, 3) lattice of the pocket, as dense as the cell's lattice, at three levels:
+    the floor, the back face and the top beyond it. Levels (0, 2) are the block that is cut;
+    levels (0, 1) are the part of it inside the unit (the removed volume)."""
     g = model.grid
     m = int(g.col_index[col + 1] - g.col_index[col])
     n = int(g.row_index[row + 1] - g.row_index[row])
     U, V = np.meshgrid(np.linspace(pk.u0, pk.u1, m + 1), np.linspace(pk.v0, pk.v1, n + 1), indexing="ij")
-    return np.stack([model.shell.points(U, V, pk.t_floor), model.shell.points(U, V, pk.t_top)], axis=2)
+    t = np.array([pk.t_floor, model.thickness, pk.t_top])
+    return model.shell.points(U[..., None], V[..., None], t)

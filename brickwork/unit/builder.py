@@ -12,8 +12,10 @@ import numpy as np
 from manifold3d import CrossSection, FillRule, Manifold, Mesh64, OpType
 
 from ..errors import DesignError, GeometryError
+from ..export.stl import merge_exact
 from ..lengths import factor
 from ..typology import typology, unit_id
+from ..verify.solids import edge_defects
 from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, signed_volume
 from .connectors import insertion_direction, joint, notch_pieces, protrusion, tab_root
 from .label import fit_label
@@ -171,16 +173,6 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     raise _Pinched("float32 rounding could not keep every interface vertex inside the unit")
 
 
-def _closed_manifold(f):
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    key = e[:, 0].astype(np.int64) * (int(f.max()) + 1) + e[:, 1]
-    rkey = e[:, 1].astype(np.int64) * (int(f.max()) + 1) + e[:, 0]
-    uniq, counts = np.unique(key, return_counts=True)
-    if (counts != 1).any():
-        return False
-    return bool(np.isin(rkey, uniq).all())
-
-
 # Notch constructions tried in turn, as (overlap of the hull pieces, extra
 # growth as a fraction of the tolerance): with some, the boolean of nearly
 # coplanar pieces, or a notch corner landing exactly on a facet, pinches the
@@ -311,13 +303,12 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     scale = 1.0 / factor(d.output_units)
     v_out = v64 * scale
     v32 = _round_directed(v_out, fo, tri_src, v * scale, f, _shared_mask(model, row, col, tags))
-    # merge vertices that became identical in float32 and drop collapsed triangles
-    uniq, inv = np.unique(v32, axis=0, return_inverse=True)
-    inv = inv.ravel()
-    f32 = inv[fo]
+    # merge vertices that became identical in float32 exactly as an STL reader
+    # does (read_stl), drop collapsed triangles, and apply the check's own test
+    uniq, f32 = merge_exact(v32[fo])
     ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
     f32 = f32[ok]
-    if not _closed_manifold(f32):
+    if edge_defects(f32, len(uniq)) is not None:
         raise _Pinched("the mesh is not closed after float32 rounding (a pinched edge)")
     # what a reader of the STL gets must be one valid solid
     check = Manifold(Mesh64(vert_properties=np.array(uniq, dtype=np.float64),

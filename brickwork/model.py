@@ -96,7 +96,7 @@ class Model:
 
     def cell_mesh(self, row: int, col: int):
         """Nominal cell body (no connectors): (vertices (n,3) float64 mm, faces (m,3) int64)."""
-        v, f, _ = block_mesh(self.cell_lattice(row, col))
+        v, f, _ = self.cell_body(row, col)
         return v, f
 
     def cell_body(self, row: int, col: int):

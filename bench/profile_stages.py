@@ -178,7 +178,8 @@ def install():
     builder.block_mesh = wrap_fn("mesh: block_mesh (tabs/pocket)", builder.block_mesh)
     builder.signed_volume = wrap_fn("mesh: signed_volume", builder.signed_volume)
     builder._round_directed = wrap_fn("float32: _round_directed", builder._round_directed)
-    builder._closed_manifold = wrap_fn("check: _closed_manifold (np.unique edges)", builder._closed_manifold)
+    builder.edge_defects = wrap_fn("check: edge_defects (closure)", builder.edge_defects)
+    builder.merge_exact = wrap_fn("float32: merge_exact", builder.merge_exact)
     builder._shared_mask = wrap_fn("float32: _shared_mask", builder._shared_mask)
     stl.write_stl = wrap_fn("write: write_stl", stl.write_stl)
     real_unit = builder._build_unit
@@ -197,10 +198,10 @@ def install():
             return real_body(self, r, c)
     Model.cell_body = cell_body
 
-    def build_unit_attempt(model, row, col, reach, extra):
-        with timed("unit: other (numpy glue, float32 merge np.unique)"):
+    def build_unit_attempt(model, row, col, *a, **k):
+        with timed("unit: other (numpy glue)"):
             COUNTS["attempts"] += 1
-            return real_unit(model, row, col, reach, extra)
+            return real_unit(model, row, col, *a, **k)
     builder._build_unit = build_unit_attempt
 
 

@@ -237,8 +237,12 @@ def _neighbours(model, row, col):
     return out
 
 
-def build(design, out_dir, workers: int | None = None, progress: bool = False) -> BuildReport:
-    """Build every unit of ``design`` into ``out_dir`` (see module docstring)."""
+def build(design, out_dir, workers: int | None = None, progress: bool = False,
+          skip: frozenset = frozenset()) -> BuildReport:
+    """Build every unit of ``design`` into ``out_dir`` (see module docstring).
+
+    ``skip`` names deliverables (``brickwork.deliverables.WRITERS``) not to write.
+    """
     global _MODEL
     from .design import design_to_dict
     from .export.manifest import dumps_unit, write_manifest_streamed
@@ -309,6 +313,9 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False) -
 
         write_manifest_streamed(tmp / "manifest.json", acc.header(design_to_dict(design)), unit_texts())
         lines.unlink()
+        from .deliverables import write_deliverables
+
+        write_deliverables(tmp, model, design, frozenset(skip))
         _swap(tmp, Path(out_dir))
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -73,10 +73,27 @@ class ConnectorSpec:
 
 @dataclass(frozen=True)
 class PrinterSpec:
+    """A printer profile (``brickwork/design/printers.py``, or a user's TOML file).
+
+    ``bed`` is the build volume (x, y, z) in mm, z up. ``technology`` decides the
+    print orientation and the plate packing: "powder" and "resin" rotate units
+    freely, "fdm" and "concrete" (extrusion) rest each unit on a flat face.
+    ``joint_gap`` (mm) is the gap between the interface faces of neighbouring
+    units (a mortar joint); ``min_wall`` (mm) the default of ``[unit] min_wall``;
+    ``density`` (g/cm^3) the printed material's, for a mass estimate;
+    ``spacing`` (mm) the clearance between parts on a plate; ``source`` says
+    where the numbers come from.
+    """
+
     name: str
     bed: tuple[float, float, float]    # mm
     tolerance: float                   # mm, default connector tolerance
     technology: str = "powder"
+    joint_gap: float = 0.0             # mm
+    min_wall: float = DEFAULT_MIN_WALL_MM
+    density: float = 1.0               # g/cm^3
+    spacing: float = 5.0               # mm between parts on a plate
+    source: str = ""
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,6 @@ from brickwork.design.model import (
     DEFAULT_CHORD_TOLERANCE_MM,
     DEFAULT_LABEL_DEPTH_MM,
     DEFAULT_LABEL_MIN_HEIGHT_MM,
-    DEFAULT_MIN_WALL_MM,
     DEFAULT_TAB_DEPTH,
     DEFAULT_TAB_PROTRUSION,
     DEFAULT_TAB_SPAN,
@@ -34,7 +33,7 @@ from brickwork.design.model import (
     PrinterSpec,
     UnitSpec,
 )
-from brickwork.design.printers import DEFAULT_PRINTER, PRINTERS
+from brickwork.design.printers import DEFAULT_PRINTER, load_profile
 from brickwork.errors import DesignError
 from brickwork.lengths import FACTORS
 
@@ -494,8 +493,7 @@ def design_from_raw(raw: dict, source: Path | None = None, overrides: dict | Non
     # printer
     p = _section(raw, "printer")
     _check_keys(p, _SECTION_KEYS["printer"], "printer")
-    profile = _choice(p.get("profile", DEFAULT_PRINTER), "printer.profile", tuple(PRINTERS), "printer profile")
-    printer = PRINTERS[profile]
+    printer = load_profile(_string(p.get("profile", DEFAULT_PRINTER), "printer.profile"), base_dir)
 
     # unit
     u = _section(raw, "unit")
@@ -515,7 +513,7 @@ def design_from_raw(raw: dict, source: Path | None = None, overrides: dict | Non
         if "label_min_height" in u else DEFAULT_LABEL_MIN_HEIGHT_MM,
         allow_unlabelled=_bool(u["allow_unlabelled"], "unit.allow_unlabelled") if "allow_unlabelled" in u
         else False,
-        min_wall=L.positive(u["min_wall"], "unit.min_wall") if "min_wall" in u else DEFAULT_MIN_WALL_MM,
+        min_wall=L.positive(u["min_wall"], "unit.min_wall") if "min_wall" in u else printer.min_wall,
         chord_tolerance=L.positive(u["chord_tolerance"], "unit.chord_tolerance") if "chord_tolerance" in u
         else DEFAULT_CHORD_TOLERANCE_MM,
     )
@@ -631,10 +629,23 @@ def design_to_dict(design: Design) -> dict:
             "bed": list(design.printer.bed),
             "tolerance": design.printer.tolerance,
             "technology": design.printer.technology,
+            "joint_gap": design.printer.joint_gap,
+            "min_wall": design.printer.min_wall,
+            "density": design.printer.density,
+            "spacing": design.printer.spacing,
+            "source": design.printer.source,
         },
         "source": str(design.source) if design.source is not None else None,
         "notes": list(design.notes),
     }
+
+
+def _printer_extras(printer: dict) -> dict:
+    """The profile keys added after the first manifests (their defaults when absent)."""
+    base = PrinterSpec(name="", bed=(1.0, 1.0, 1.0), tolerance=0.0)
+    out = {k: float(printer.get(k, getattr(base, k))) for k in ("joint_gap", "min_wall", "density", "spacing")}
+    out["source"] = str(printer.get("source", base.source))
+    return out
 
 
 def design_from_dict(d: dict) -> Design:
@@ -662,7 +673,8 @@ def design_from_dict(d: dict) -> Design:
             connectors=ConnectorSpec(**d["connectors"]),
             printer=PrinterSpec(name=printer["name"], bed=tuple(float(x) for x in printer["bed"]),
                                 tolerance=float(printer["tolerance"]),
-                                technology=printer.get("technology", "powder")),
+                                technology=printer.get("technology", "powder"),
+                                **_printer_extras(printer)),
             source=Path(d["source"]) if d.get("source") else None,
             notes=tuple(d.get("notes", ())),
         )

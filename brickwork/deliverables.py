@@ -18,7 +18,10 @@ from __future__ import annotations
 from pathlib import Path
 
 # (name, "module:function") - imported lazily so `brickwork --help` stays quick
-WRITERS: list[tuple[str, str]] = []
+WRITERS: list[tuple[str, str]] = [
+    # print orientation, plates/plate-NN.3mf and each unit's plate in manifest.json
+    ("plates", "brickwork.job.plates:write_plates"),
+]
 
 
 def write_deliverables(out: Path, model, design, skip: frozenset = frozenset()) -> list[str]:

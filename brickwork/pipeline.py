@@ -42,6 +42,7 @@ class BuildReport:
     seconds: float
     out_dir: Path
     notes: list = field(default_factory=list)
+    grid: tuple | None = None   # (rows, columns) built, which [grid] fit = "bed" may have chosen
 
 
 _MODEL = None  # the model of the running build, inherited by forked workers
@@ -249,8 +250,14 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
     from .model import Model
 
     start = time.perf_counter()
-    model = Model(design)
+    # bed fit (brickwork.job.bedfit): [grid] fit = "bed" chooses rows x columns; cells that
+    # cannot fit the printer's bed in any orientation are refused before anything is built
+    from .job.bedfit import refuse_oversized, resolve_grid
+
+    design, surface = resolve_grid(design)
+    model = Model(design, surface)
     _validate(model)
+    refuse_oversized(model)
     notes = list(design.notes)
     src = getattr(model.surface, "source_unit", None)
     if src is not None and src != design.units:
@@ -322,7 +329,8 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         raise
     counts = {t: n for t, n in acc.counts.items() if n}
     volume_mm3 = acc.totals["volume"] * factor(design.output_units) ** 3
-    return BuildReport(acc.written, counts, volume_mm3, time.perf_counter() - start, Path(out_dir), notes)
+    return BuildReport(acc.written, counts, volume_mm3, time.perf_counter() - start, Path(out_dir), notes,
+                       grid=(g.rows, g.columns))
 
 
 class _Totals:

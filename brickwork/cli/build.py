@@ -51,6 +51,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=_number, metavar="X",
                    help="override connectors.tolerance, clearance per side (design file's units)")
     p.add_argument("--output-units", metavar="U", help="length unit of written files: " + ", ".join(FACTORS))
+    p.add_argument("--fit-bed", action="store_true",
+                   help="choose rows and columns: the fewest units that all fit the printer's bed "
+                        "(grid.fit = \"bed\"; --rows and --columns are then ignored)")
     p.add_argument("--workers", type=_positive_int, metavar="N",
                    help="worker processes (default: one per CPU)")
     p.add_argument("--max-units", type=_positive_int, metavar="N",
@@ -62,7 +65,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def overrides_from(args) -> dict:
     keys = ("rows", "columns", "thickness", "tolerance", "output_units", "max_units")
-    return {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    out = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    if getattr(args, "fit_bed", False):
+        out["fit"] = "bed"
+    return out
 
 
 def default_out_dir(design) -> Path:
@@ -86,8 +92,8 @@ def summary(design, report) -> list[str]:
     counts = dict(getattr(report, "typology_counts", {}) or {})
     order = [t for t in TYPOLOGY_ORDER if t in counts] + sorted(t for t in counts if t not in TYPOLOGY_ORDER)
     volume_mm3 = float(report.volume)
-    lines = [f"built {report.units} units of '{design.name}' "
-             f"({design.grid.rows} rows x {design.grid.columns} columns)"]
+    rows, columns = getattr(report, "grid", None) or (design.grid.rows, design.grid.columns)
+    lines = [f"built {report.units} units of '{design.name}' ({rows} rows x {columns} columns)"]
     if order:
         lines.append("  typologies: " + "  ".join(f"{t} {counts[t]}" for t in order))
     if design.units == "mm":

@@ -46,6 +46,7 @@ class GridSpec:
     rows: int
     columns: int
     spacing: str = "arc-length"        # or "parameter"
+    fit: str = "none"                  # "bed": rows and columns chosen to fit the printer's bed
 
 
 @dataclass(frozen=True)

@@ -59,13 +59,14 @@ _FORM_KIND_KEYS = {
     "surface": ("degree_u", "degree_v", "points", "knots_u", "knots_v", "file", "object", "layer"),
 }
 _SECTION_KEYS = {
-    "grid": ("rows", "columns", "spacing"),
+    "grid": ("rows", "columns", "spacing", "fit"),
     "unit": ("thickness", "flip", "void", "void_ratio", "void_depth", "label", "label_depth",
              "label_min_height", "allow_unlabelled", "min_wall", "chord_tolerance"),
     "connectors": ("tolerance", "protrusion", "span", "depth"),
     "printer": ("profile",),
 }
-OVERRIDE_KEYS = ("rows", "columns", "thickness", "tolerance", "output_units", "max_units")
+OVERRIDE_KEYS = ("rows", "columns", "thickness", "tolerance", "output_units", "max_units", "fit")
+GRID_FITS = ("none", "bed")
 
 DEFAULT_DESIGN_FILE = "default.toml"
 
@@ -443,7 +444,7 @@ def _apply_overrides(raw: dict, overrides: dict) -> int:
             continue
         if key not in OVERRIDE_KEYS:
             raise DesignError(f"overrides.{key}", f"unknown override; accepted: {', '.join(OVERRIDE_KEYS)}")
-        if key in ("rows", "columns"):
+        if key in ("rows", "columns", "fit"):
             raw.setdefault("grid", {})[key] = value
         elif key == "thickness":
             raw.setdefault("unit", {})[key] = value
@@ -480,15 +481,20 @@ def design_from_raw(raw: dict, source: Path | None = None, overrides: dict | Non
     # grid
     g = _section(raw, "grid")
     _check_keys(g, _SECTION_KEYS["grid"], "grid")
-    rows = _integer(_require(g, "rows", "grid", "give the number of rows of units"), "grid.rows", 1,
-                    MAX_ROWS_OR_COLUMNS, hint=" of rows (1 or more)")
-    columns = _integer(_require(g, "columns", "grid", "give the number of columns of units"), "grid.columns",
-                       1, MAX_ROWS_OR_COLUMNS, hint=" of columns (1 or more)")
+    fit = _choice(g.get("fit", "none"), "grid.fit", GRID_FITS, "grid fit")
+    if fit == "bed":   # chosen at build time (brickwork.job.bedfit); any rows / columns given are ignored
+        rows = columns = 1
+    else:
+        rows = _integer(_require(g, "rows", "grid", "give the number of rows of units (or fit = \"bed\")"),
+                        "grid.rows", 1, MAX_ROWS_OR_COLUMNS, hint=" of rows (1 or more)")
+        columns = _integer(_require(g, "columns", "grid", "give the number of columns of units "
+                                                          "(or fit = \"bed\")"),
+                           "grid.columns", 1, MAX_ROWS_OR_COLUMNS, hint=" of columns (1 or more)")
     if rows * columns > max_units:
         raise DesignError("grid", f"{rows} x {columns} = {rows * columns} units is more than the limit of "
                                   f"{max_units}; it can be raised with --max-units")
     spacing = _choice(g.get("spacing", "arc-length"), "grid.spacing", SPACINGS, "spacing")
-    grid = GridSpec(rows=rows, columns=columns, spacing=spacing)
+    grid = GridSpec(rows=rows, columns=columns, spacing=spacing, fit=fit)
 
     # printer
     p = _section(raw, "printer")
@@ -621,7 +627,8 @@ def design_to_dict(design: Design) -> dict:
             "reverse_u": design.form.reverse_u,
             "reverse_v": design.form.reverse_v,
         },
-        "grid": {"rows": design.grid.rows, "columns": design.grid.columns, "spacing": design.grid.spacing},
+        "grid": {"rows": design.grid.rows, "columns": design.grid.columns, "spacing": design.grid.spacing,
+                 "fit": design.grid.fit},
         "unit": {k: getattr(design.unit, k) for k in _SECTION_KEYS["unit"]},
         "connectors": {k: getattr(design.connectors, k) for k in _SECTION_KEYS["connectors"]},
         "printer": {

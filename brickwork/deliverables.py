@@ -21,6 +21,10 @@ from pathlib import Path
 WRITERS: list[tuple[str, str]] = [
     # print orientation, plates/plate-NN.3mf and each unit's plate in manifest.json
     ("plates", "brickwork.job.plates:write_plates"),
+    # the designer's files read manifest.json as it stands: keep them after any
+    # writer that records plates in it
+    ("rhino", "brickwork.export.rhino:write_3dm"),
+    ("glb", "brickwork.export.glb:write_glb"),
 ]
 
 

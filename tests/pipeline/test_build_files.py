@@ -24,7 +24,7 @@ def test_same_design_same_bytes_any_worker_count(tmp_path):
     build(design, tmp_path / "a", workers=1)
     build(design, tmp_path / "b", workers=2)
     a, b = _files(tmp_path / "a"), _files(tmp_path / "b")
-    assert a.keys() == b.keys() and len(a) == 7
+    assert a.keys() == b.keys() and sum(k.startswith("units/") for k in a) == 6 and "manifest.json" in a
     assert a == b
 
 

@@ -1,0 +1,104 @@
+"""Reading a written output folder back, for the writers that run after the units.
+
+The designer's files (``model.3dm``, ``preview.glb``, ``assembly.html``) are made
+from what the folder holds - ``manifest.json`` and ``units/*.stl`` - so that
+``brickwork guide OUT`` can rewrite them for a folder built earlier, and every
+file shows exactly the units that were written. Each file is written under a
+temporary name next to its final one and moved into place with ``os.replace``:
+a reader never sees half a file.
+"""
+
+from __future__ import annotations
+
+import os
+from contextlib import contextmanager
+from pathlib import Path
+
+from brickwork.errors import OutputError
+from brickwork.export.manifest import read_manifest
+from brickwork.export.stl import read_stl
+
+
+def unit_entries(manifest: dict) -> list[dict]:
+    """The manifest's units in placement order (``order``), checked to be 0..n-1."""
+    units = sorted(manifest["units"], key=lambda e: e["order"])
+    orders = [e["order"] for e in units]
+    if orders != list(range(len(units))):
+        raise OutputError("manifest.json: unit placement orders are not 0..n-1")
+    return units
+
+
+def plate_of(entry: dict):
+    """The plate a manifest unit is on (its ``print.plate``, or a top-level ``plate``), None if not recorded."""
+    plate = entry.get("plate")
+    if plate is None:
+        plate = (entry.get("print") or {}).get("plate")
+    return plate
+
+
+def iter_unit_meshes(out, units):
+    """Yield ``(entry, V (n, 3) float64, F (m, 3) int64)`` for each entry, one STL at a time.
+
+    ``V`` holds the STL's distinct float32 positions (length unit of the manifest).
+    """
+    out = Path(out)
+    for e in units:
+        V, F = read_stl(out / e["file"])
+        yield e, V, F
+
+
+def design_of(manifest: dict, design=None):
+    """The design as the manifest records it (``design`` is ignored: see :func:`model_of`)."""
+    from brickwork.design import design_from_dict
+
+    return design_from_dict(manifest["design"])
+
+
+def model_of(manifest: dict, model=None):
+    """The :class:`~brickwork.model.Model` of the design the manifest records.
+
+    The manifest holds the design rounded to 9 significant digits, which can
+    differ from the build's in-memory design in the last digits (an inch design
+    converted to mm). Every writer works from the recorded design so that
+    ``brickwork guide OUT`` rewrites the very bytes the build wrote; the build's
+    ``model`` is reused when its design is exactly the recorded one.
+
+    Raises :class:`~brickwork.errors.DesignError` when the recorded design cannot be
+    rebuilt (e.g. its Rhino file has gone).
+    """
+    from brickwork.model import Model
+
+    design = design_of(manifest)
+    if model is not None and model.design == design:
+        return model
+    return Model(design)
+
+
+def load(out) -> dict:
+    """``OUT/manifest.json``, read (OutputError when missing or not a manifest)."""
+    return read_manifest(Path(out) / "manifest.json")
+
+
+@contextmanager
+def replacing(path):
+    """Write to a temporary name beside ``path``; ``os.replace`` it into place on success.
+
+    Yields the temporary path. On an exception the temporary file is removed and
+    ``path`` is left as it was.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, OutputError):
+            raise
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from exc
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+__all__ = ["unit_entries", "plate_of", "iter_unit_meshes", "design_of", "model_of", "load", "replacing"]

@@ -3,6 +3,8 @@
 ``DesignError``  - the input is wrong; the CLI exits with code 2 and writes nothing.
 ``GeometryError`` - a unit could not be built or failed its own checks; exit code 3.
 ``OutputError``  - the output folder cannot be read or written; exit code 2.
+``CheckError``   - a built folder failed ``brickwork check`` (build with verify); exit code 1.
+``LimitError``   - a build would take, or took, longer than allowed; exit code 2.
 """
 
 from __future__ import annotations
@@ -54,3 +56,13 @@ class OutputError(BrickworkError, OSError):
     """The output folder cannot be read or written."""
 
     exit_code = 2
+
+
+class CheckError(BrickworkError):
+    """The units were built but the folder failed its check; nothing was swapped into place."""
+
+    exit_code = 1
+
+
+class LimitError(DesignError):
+    """A build exceeds a limit (time); raise it with the flag the message names."""

@@ -187,6 +187,21 @@ def _check_creases(model, degrees: float = 0.5):
             )
 
 
+# --- verify before the swap (issue 4) -----------------------------------------------
+def _verify(tmp: Path, progress: bool) -> None:
+    """``brickwork check`` on the finished temporary folder; writes ``check.json`` there."""
+    from .errors import CheckError
+    from .verify.check import run_check, write_report
+
+    report = run_check(tmp, progress=progress)
+    write_report(tmp, report)
+    if not report.ok:
+        shown = "; ".join(report.failures[:3]) + ("; ..." if len(report.failures) > 3 else "")
+        raise CheckError(f"the built units failed their check ({len(report.failures)} problem(s)): {shown}; "
+                         "the previous output is untouched (--no-verify writes the units unchecked)")
+# --- end verify ------------------------------------------------------------------------
+
+
 def _clean_stale(out_dir: Path):
     """Remove temporary folders of earlier builds of out_dir whose process is gone."""
     for p in out_dir.parent.glob(f".brickwork-tmp-{out_dir.name}-*"):
@@ -239,10 +254,13 @@ def _neighbours(model, row, col):
 
 
 def build(design, out_dir, workers: int | None = None, progress: bool = False,
-          skip: frozenset = frozenset()) -> BuildReport:
+          skip: frozenset = frozenset(), verify: bool = False) -> BuildReport:
     """Build every unit of ``design`` into ``out_dir`` (see module docstring).
 
     ``skip`` names deliverables (``brickwork.deliverables.WRITERS``) not to write.
+    ``verify``: run ``brickwork check`` on the temporary folder before the swap and
+    keep its report as ``check.json``; a failed check raises CheckError (exit 1)
+    and leaves an existing output untouched.
     """
     global _MODEL
     from .design import design_to_dict
@@ -323,6 +341,10 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         from .deliverables import write_deliverables
 
         write_deliverables(tmp, model, design, frozenset(skip))
+        # --- verify before the swap (issue 4) ---------------------------------------
+        if verify:
+            _verify(tmp, progress)
+        # --- end verify -------------------------------------------------------------
         _swap(tmp, Path(out_dir))
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -59,6 +59,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--max-units", type=_positive_int, metavar="N",
                    help="raise the limit on rows x columns")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-verify", action="store_true",
+                   help="do not run 'brickwork check' on the units before putting them in place")
     p.set_defaults(run=run)
     return p
 
@@ -77,10 +79,26 @@ def default_out_dir(design) -> Path:
     return Path("out") / slugify(design.name)
 
 
-def pipeline_build(design, out_dir: Path, workers, progress: bool):
+def pipeline_build(design, out_dir: Path, workers, progress: bool, verify: bool = False):
     """Call ``brickwork.pipeline.build`` (imported here, lazily; tests patch this or the module)."""
     pipeline = importlib.import_module("brickwork.pipeline")
-    return pipeline.build(design, out_dir, workers=workers, progress=progress)
+    extra = {"verify": True} if verify else {}
+    return pipeline.build(design, out_dir, workers=workers, progress=progress, **extra)
+
+
+def check_line(out_dir: Path) -> str | None:
+    """One line from ``OUT/check.json`` after a verified build, None without one."""
+    import json
+
+    try:
+        doc = json.loads((Path(out_dir) / "check.json").read_text(encoding="utf-8"))
+        f = doc["figures"]
+        a, fit = f["assembly"], f["fit"]
+        return (f"check: passed ({a['units_insertable']}/{a['units_checked']} units insertable, "
+                f"{fit['joints_measured']} joints, side clearances {fit['min_side_clearance']:.4g}.."
+                f"{fit['max_side_clearance']:.4g} mm; check.json)")
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def _fmt_volume(value: float) -> str:
@@ -114,7 +132,12 @@ def run(args) -> int:
     design = load_design(args.design, overrides_from(args))     # DesignError before anything is written
     out_dir = Path(args.output) if args.output else default_out_dir(design)
     progress = (not args.no_progress) and sys.stderr.isatty()
-    report = pipeline_build(design, out_dir, workers=args.workers, progress=progress)
+    verify = not getattr(args, "no_verify", False)
+    report = pipeline_build(design, out_dir, workers=args.workers, progress=progress, verify=verify)
     for line in summary(design, report):
         print(line)
+    if verify:
+        line = check_line(out_dir)
+        if line:
+            print(f"  {line}")
     return 0

@@ -1,4 +1,8 @@
-"""``brickwork check OUT``: re-read a built folder and verify it."""
+"""``brickwork check OUT``: re-read a built folder and verify it.
+
+Writes the report to ``OUT/check.json`` (``--json`` prints the same document, plus
+the time taken) and exits 0 when every check holds, 1 when one fails.
+"""
 
 from __future__ import annotations
 
@@ -47,18 +51,74 @@ def _fmt(value) -> str:
     return str(value)
 
 
+# figures printed as one line each (the per-joint table is in check.json and --json)
+SUMMARY = (
+    ("units checked", "assembly", "units_checked"),
+    ("units insertable", "assembly", "units_insertable"),
+    ("worst penetration depth (mm)", "assembly", "worst_intersection_depth"),
+    ("worst penetration", "assembly", "worst_intersection"),
+    ("joints measured", "fit", "joints_measured"),
+    ("min side clearance (mm)", "fit", "min_side_clearance"),
+    ("max side clearance (mm)", "fit", "max_side_clearance"),
+    ("expected clearance (mm)", "fit", "expected_clearance"),
+    ("min joint clearance (mm)", "tabs", "min_clearance"),
+    ("max joint clearance (mm)", "tabs", "max_clearance"),
+    ("units resting when placed", "stability", "resting"),
+    ("units on the ground", "stability", "on_ground"),
+    ("units hanging", "stability", "hanging"),
+    ("worst surface deviation (mm)", "surface", "worst_deviation"),
+)
+
+
+def summary_lines(figures: dict) -> list[str]:
+    """The headline figures, one ``name: value`` line each (those present)."""
+    lines = []
+    for label, family, key in SUMMARY:
+        fam = figures.get(family)
+        if isinstance(fam, dict) and key in fam:
+            lines.append(f"{label}: {_fmt(_plain(fam[key]))}")
+    return lines
+
+
+def _write(out: Path, report) -> None:
+    """Write OUT/check.json; a folder that cannot take it gets a warning, not an error."""
+    module = importlib.import_module("brickwork.verify.check")
+    writer = getattr(module, "write_report", None)
+    if writer is None:
+        return
+    from brickwork.errors import OutputError
+
+    try:
+        writer(out, report)
+    except OutputError as exc:
+        print(f"brickwork: warning: {exc}", file=sys.stderr)
+
+
 def run(args) -> int:
     progress = not getattr(args, "no_progress", False) and sys.stderr.isatty()
-    report = run_check(Path(args.out), progress=progress)
+    out = Path(args.out)
+    report = run_check(out, progress=progress)
     figures = dict(report.figures or {})
     failures = list(report.failures or [])
+    warnings = list(getattr(report, "warnings", None) or [])
+    _write(out, report)
     if args.json:
-        print(json.dumps({"ok": bool(report.ok), "figures": _plain(figures), "failures": _plain(failures)},
-                         indent=1, sort_keys=True))
+        seconds = figures.pop("seconds", None)
+        doc = {"ok": bool(report.ok), "figures": _plain(figures), "failures": _plain(failures),
+               "warnings": _plain(warnings)}
+        if seconds is not None:
+            doc["seconds"] = seconds
+        print(json.dumps(doc, indent=1, sort_keys=True))
     else:
         for name, value in figures.items():
+            if isinstance(value, dict):
+                value = {k: v for k, v in value.items() if k != "joints"}
             print(f"{name}: {_fmt(_plain(value))}")
+        for line in summary_lines(figures):
+            print(line)
         for failure in failures:
             print(f"FAIL: {failure}")
+        for warning in warnings:
+            print(f"WARN: {warning}")
         print("check passed" if report.ok else f"check FAILED ({len(failures)} problem(s))")
     return 0 if report.ok else 1

@@ -11,7 +11,14 @@ read once; the families of checks then share the loaded meshes:
 5. budget    - the volumes add up to the shell minus what was removed;
 6. bed       - every unit fits the printer bed in some orientation;
 7. assembly  - placed in manifest order, each unit slides into place along its
-               insertion direction without entering a unit already placed.
+               insertion direction without entering a unit already placed;
+8. fit       - the clearance on each side of every tab (brickwork.verify.fit);
+9. stability - each unit, when placed, rests on a unit below it or on the ground;
+10. surface  - the units' front and back facets against the design surface and its
+               offset (a figure; beyond the chord tolerance it is a warning, not a failure).
+
+:func:`write_report` writes the report as ``OUT/check.json`` (sorted keys, no
+timings: the same folder gives the same bytes).
 
 All comparisons and figures are in millimetres, whatever ``length_unit`` the
 files were written in.
@@ -19,6 +26,8 @@ files were written in.
 
 from __future__ import annotations
 
+import json
+import os
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -32,8 +41,11 @@ from brickwork.export.manifest import read_manifest
 from brickwork.verify.assembly import check_assembly
 from brickwork.verify.bed import check_bed_fit
 from brickwork.verify.budget import check_budget
+from brickwork.verify.deviation import check_deviation
+from brickwork.verify.fit import check_fit
 from brickwork.verify.joints import check_overlaps, check_tab_clearance, grid_pairs
 from brickwork.verify.solids import load_units, check_solids, signed_volume, to_manifold
+from brickwork.verify.stability import check_stability
 
 CELL_INSET = 0.01  # fraction of the connector tolerance
 
@@ -50,11 +62,14 @@ class CheckReport:
         "seconds"; each family's dict has its own "ok". Lengths in mm, volumes in mm^3.
     failures : list of str
         One line per failed check, prefixed with its family, naming the unit or joint.
+    warnings : list of str
+        Findings that do not fail the check (the surface deviation beyond the chord tolerance).
     """
 
     ok: bool
     figures: dict = field(default_factory=dict)
     failures: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
 
 
 class NominalCells:
@@ -96,6 +111,22 @@ class NominalCells:
                 m = None
             self._manifold[key] = m
         return self._manifold[key]
+
+    def bottom_area(self, row: int, col: int) -> float:
+        """Area (mm^2) of the cell's bottom face (v = min), where it rests on the row below."""
+        from brickwork.unit.block import B_MIN
+
+        V, F, tags = self._model.cell_body(row, col)
+        tri = np.asarray(V, dtype=np.float64)[np.asarray(F)[np.asarray(tags) == B_MIN]]
+        return float(0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
+
+    def frames(self, row: int, col: int, side: str):
+        """Joint frames along the interface a tab on ``side`` crosses into cell (row, col)."""
+        from brickwork.verify.fit import interface_frames
+
+        if side not in ("right", "top"):
+            return None
+        return interface_frames(self._model.cell_lattice(row, col), side)
 
 
 def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -148,6 +179,16 @@ def _manifest_fields(manifest: dict, path: Path):
             if not isinstance(u, dict) or k not in u:
                 raise OutputError(f"{path}: units[{i}] has no {k!r}")
     return unit, mm_per_unit, rows, columns, closed_u, tol, bed, totals
+
+
+def joint_gap_mm(manifest: dict) -> float:
+    """The design's gap between units at their joints (mm), 0 when the design has none."""
+    design = manifest.get("design") or {}
+    for section in ("printer", "connectors"):
+        value = (design.get(section) or {}).get("joint_gap")
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value):
+            return max(float(value), 0.0)
+    return 0.0
 
 
 def check_ids(out_dir: Path, manifest_units: list[dict]):
@@ -203,7 +244,12 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
     munits = manifest["units"]
 
     failures: list[str] = []
+    warnings: list[str] = []
     figures: dict = {"length_unit": unit, "units": len(munits)}
+    gap = joint_gap_mm(manifest)
+    expected = tol + gap         # tab-to-notch clearance per side
+    if gap:
+        figures["joint_gap"] = gap
 
     def add(family, fig, fail):
         figures[family] = {**fig, "ok": not fail}
@@ -240,10 +286,14 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         def receiving_cell(row, col):
             return cells.manifold(row, col, inset)
 
-        fig, fail = check_tab_clearance(units, receiving_cell, tol, progress)
+        parts: dict = {}
+        fig, fail = check_tab_clearance(units, receiving_cell, expected, progress, parts=parts)
+        add("tabs", fig, fail)
+        add("fit", *check_fit(units, parts, cells.frames, expected, progress))
     else:
         fig, fail = {"joints_checked": 0, "failing_joints": []}, [f"tabs: not checked ({model_error})"]
-    add("tabs", fig, fail)
+        add("tabs", fig, fail)
+        add("fit", {"joints_measured": 0, "joints": {}}, [f"fit: not measured ({model_error})"])
 
     nominal_shell = None
     if cells is not None:
@@ -262,8 +312,44 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
 
     add("assembly", *check_assembly(units, manifest, progress))
 
+    add("stability", *check_stability(units, manifest, cells.bottom_area if cells is not None else None,
+                                      progress))
+
+    if cells is not None:
+        fig, warn = check_deviation(units, cells._model, f, progress)
+        figures["surface"] = {**fig, "ok": not warn}
+        warnings.extend(warn)
+
     figures["seconds"] = round(time.perf_counter() - t0, 3)
-    return CheckReport(ok=not failures, figures=_plain(figures), failures=failures)
+    return CheckReport(ok=not failures, figures=_plain(figures), failures=failures, warnings=warnings)
+
+
+REPORT_FILE = "check.json"
+
+
+def report_dict(report: CheckReport) -> dict:
+    """The report as written to ``check.json``: ok, figures (without timings), failures, warnings."""
+    figures = {k: v for k, v in (report.figures or {}).items() if k != "seconds"}
+    return {"ok": bool(report.ok), "figures": figures, "failures": list(report.failures),
+            "warnings": list(getattr(report, "warnings", None) or [])}
+
+
+def report_text(report: CheckReport) -> str:
+    """``check.json``'s text: sorted keys, one space indent, a final newline."""
+    return json.dumps(_plain(report_dict(report)), indent=1, sort_keys=True, allow_nan=False) + "\n"
+
+
+def write_report(out_dir, report: CheckReport) -> Path:
+    """Write ``OUT/check.json`` atomically (a temporary file renamed into place)."""
+    path = Path(out_dir) / REPORT_FILE
+    tmp = path.with_name(f".{REPORT_FILE}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(report_text(report), encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
 
 
 def _plain(obj):
@@ -282,4 +368,5 @@ def _plain(obj):
     return obj
 
 
-__all__ = ["CheckReport", "run_check", "check_ids", "NominalCells"]
+__all__ = ["CheckReport", "run_check", "check_ids", "NominalCells", "joint_gap_mm", "report_dict",
+           "report_text", "write_report", "REPORT_FILE"]

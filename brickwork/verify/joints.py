@@ -118,6 +118,7 @@ def check_tab_clearance(
     cell_manifold: Callable[[int, int], object],
     tolerance_mm: float,
     progress: bool = False,
+    parts: dict | None = None,
 ):
     """Each tab's gap to the notch walls of the unit it enters must be the tolerance (+-3%).
 
@@ -126,6 +127,9 @@ def check_tab_clearance(
     a Manifold in mm, or None when the cell is unavailable); its clearance is
     ``tab.min_gap(B, 3 x tolerance)``. Passes when the tab part has positive
     volume and ``0.97 tol <= clearance <= 1.03 tol``.
+
+    ``parts``, when given, receives ``{"A->B": (A id, B id, tab side, tab part)}`` for every
+    tab found, so that :func:`brickwork.verify.fit.check_fit` measures the same parts.
 
     Returns ``(figures, failures)``; figures: joints_checked, joints_skipped,
     min_clearance / max_clearance (mm), min_clearance_ratio /
@@ -165,6 +169,8 @@ def check_tab_clearance(
             failures.append(f"tabs: {name}: no tab found ({a.id} does not reach into {b.id}'s cell)")
             failing.append(name)
             continue
+        if parts is not None:
+            parts[name] = (a.id, b.id, tab.get("side"), part)
         gap = part.min_gap(b.manifold, search)
         lo = gap if lo is None else min(lo, gap)
         hi = gap if hi is None else max(hi, gap)

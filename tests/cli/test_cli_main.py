@@ -46,8 +46,9 @@ def fake_pipeline(monkeypatch):
     calls = []
     module = types.ModuleType("brickwork.pipeline")
 
-    def build(design, out_dir, workers=None, progress=False):
-        calls.append({"design": design, "out_dir": Path(out_dir), "workers": workers, "progress": progress})
+    def build(design, out_dir, workers=None, progress=False, verify=False):
+        calls.append({"design": design, "out_dir": Path(out_dir), "workers": workers, "progress": progress,
+                      "verify": verify})
         n = design.grid.rows * design.grid.columns
         return FakeBuildReport(units=n, typology_counts={"IB": n - 8, "BLE": 1, "TLE": 1, "TIB": 6},
                                volume=16387.064, seconds=1.25, out_dir=Path(out_dir),
@@ -163,7 +164,7 @@ def test_usage_errors(capsys):
 
 def test_geometry_and_output_errors(tmp_path, monkeypatch, capsys):
     def boom(exc):
-        def build(design, out_dir, workers=None, progress=False):
+        def build(design, out_dir, workers=None, progress=False, verify=False):
             raise exc
         return build
 
@@ -187,7 +188,7 @@ def test_check_json_and_failure(tmp_path, capsys, fake_check):
     fake_check["report"] = FakeCheckReport(False, {"units": 63}, ["A1.stl missing"])
     assert main(["check", str(tmp_path), "--json"]) == 1
     data = json.loads(capsys.readouterr().out)
-    assert data == {"ok": False, "figures": {"units": 63}, "failures": ["A1.stl missing"]}
+    assert data == {"ok": False, "figures": {"units": 63}, "failures": ["A1.stl missing"], "warnings": []}
     assert main(["check", str(tmp_path)]) == 1
     out = capsys.readouterr().out
     assert "FAIL: A1.stl missing" in out

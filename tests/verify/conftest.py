@@ -62,9 +62,48 @@ def ident(row, col):
     return chr(ord("A") + row) + str(col + 1)
 
 
+class FakeShell:
+    """X(u, v, t) of the hand-built wall: u along x, v along z, t along y (mm)."""
+
+    def __init__(self, rows, columns):
+        self.size = (columns * CELL[0], rows * CELL[2])
+
+    def points(self, u, v, t):
+        u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
+        return np.stack([u * self.size[0], t, v * self.size[1]], axis=-1)
+
+
 class FakeModel:
+    """The nominal model of the hand-built wall: box cells on a planar lattice."""
+
     def __init__(self, manifest):
+        from types import SimpleNamespace
+
         self.manifest = manifest
+        rows, columns = manifest["grid"]["rows"], manifest["grid"]["columns"]
+        self.grid = SimpleNamespace(rows=rows, columns=columns, closed_u=False,
+                                    lattice_u=np.linspace(0.0, 1.0, columns + 1),
+                                    lattice_v=np.linspace(0.0, 1.0, rows + 1))
+        self.shell = FakeShell(rows, columns)
+        self.thickness = CELL[1]
+        uu, vv = np.meshgrid(self.grid.lattice_u, self.grid.lattice_v, indexing="ij")
+        self.inner = self.shell.points(uu, vv, 0.0)
+        self.outer = self.shell.points(uu, vv, CELL[1])
+        self.design = SimpleNamespace(unit=SimpleNamespace(chord_tolerance=0.1))
+
+    def cell_lattice(self, row, col):
+        """(2, 2, 2, 3): u, v, t corners of the cell's box."""
+        lat = np.empty((2, 2, 2, 3))
+        for i, x in enumerate((col * CELL[0], (col + 1) * CELL[0])):
+            for j, z in enumerate((row * CELL[2], (row + 1) * CELL[2])):
+                for k, y in enumerate((0.0, CELL[1])):
+                    lat[i, j, k] = (x, y, z)
+        return lat
+
+    def cell_body(self, row, col):
+        from brickwork.unit.block import block_mesh
+
+        return block_mesh(self.cell_lattice(row, col))
 
     @classmethod
     def from_manifest(cls, manifest):
@@ -99,6 +138,7 @@ def build_out(
     shift=None,            # {id: (dx, dy, dz)} moves a unit's body off its cell (mm)
     drop_triangle=None,    # id whose last triangle is dropped from its STL
     refine=1,              # split every edge this many times (more triangles, same solid)
+    loose_t=0.0,           # notches reach this x tolerance further on their t+ (+y) side only
 ) -> Out:
     f = lengths.factor(length_unit)
     root.mkdir(parents=True, exist_ok=True)
@@ -123,6 +163,8 @@ def build_out(
                 if rr < 0 or cc < 0:
                     continue
                 notch = swept(tab_fn(rr, cc, grow=notch_grow * TOL, overcut=OVERCUT + 1.0))
+                if loose_t:
+                    notch = notch + notch.translate([0.0, loose_t * TOL, 0.0])
                 body = body - notch
                 clearance += (notch ^ cell).volume() - (tab_fn(rr, cc) ^ cell).volume()
             if uid in shift:

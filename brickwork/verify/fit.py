@@ -1,0 +1,282 @@
+"""Fit per joint: the measured clearance on each side of every tab, from the written files.
+
+A tab has five sides that face its notch (joint coordinates of
+``brickwork.unit.connectors``: ``a`` along the edge, ``b`` across the
+interface into the receiving unit, ``t`` through the thickness):
+
+``a-`` / ``a+``  the two ends along the edge (towards the start / end of the edge's parameter),
+``b+``           the tab's end (its tip, deepest in the receiver),
+``t-`` / ``t+``  the two thickness faces (towards the design surface / towards its offset).
+
+Method. The tab part is the owner unit A intersected with the receiver B's
+nominal cell (as in :func:`brickwork.verify.joints.check_tab_clearance`). Each of
+its triangles is assigned to the side whose local axis its normal is closest to
+(the frame is taken from the nominal interface lattice, at the lattice point
+nearest to the triangle, so it follows curved edges); triangles facing back
+across the interface (the cut) belong to no side. For a side with outward
+normal n, the clearance is the least distance between the side's triangles and
+the triangles of B facing it (outward normal of B within 60 degrees of -n) that
+lie within 3 x the expected clearance of the tab: exact point-to-triangle
+distances, in float64, from every vertex of the side to those triangles of B and
+from every vertex of those triangles to the side's triangles. This is the exact
+least distance between the two surfaces wherever the closest approach involves a
+vertex of either mesh (always, for the parallel faces of a tab and its notch);
+only an approach between two crossing edges, not at a vertex, is not sampled,
+and then the figure is at most the length of those edges too large. The files
+are float32, so figures are good to about 1e-6 of the model's size.
+
+A side that the insertion path opens (the notch is the grown tab swept along the
+direction w in which the tab travels relative to the receiver; a side whose
+outward normal has w . n > ENTRY_COS) is an *entry* side: it may be looser than
+the tolerance (a slanted or open channel) but never tighter. Every other side
+must lie within 0.97 - 1.03 x the expected clearance (tolerance + joint gap).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SIDES = ("a-", "a+", "b+", "t-", "t+")
+FACING_COS = 0.5          # receiver triangles within 60 degrees of facing a side
+ENTRY_COS = 1e-3          # w . n above this: the insertion path opens that side
+SEARCH_FACTOR = 3.0       # x the expected clearance
+LOW, HIGH = 0.97, 1.03
+_CHUNK = 2_000_000        # point-triangle pairs evaluated at once
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def closest_points(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Closest points on triangles (a, b, c) to points p, all broadcastable (..., 3).
+
+    Ericson, *Real-Time Collision Detection*, 5.1.5, vectorised: the Voronoi region
+    of p decides between a vertex, an edge and the interior.
+    """
+    ab, ac = b - a, c - a
+    ap, bp, cp = p - a, p - b, p - c
+    d1, d2 = np.einsum("...i,...i->...", ab, ap), np.einsum("...i,...i->...", ac, ap)
+    d3, d4 = np.einsum("...i,...i->...", ab, bp), np.einsum("...i,...i->...", ac, bp)
+    d5, d6 = np.einsum("...i,...i->...", ab, cp), np.einsum("...i,...i->...", ac, cp)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+
+    def div(x, y):
+        return x / np.where(y != 0, y, 1.0)
+
+    denom = va + vb + vc
+    v_in, w_in = div(vb, denom), div(vc, denom)                 # interior
+    v_ab = div(d1, d1 - d3)                                      # edge ab
+    w_ac = div(d2, d2 - d6)                                      # edge ac
+    w_bc = div(d4 - d3, (d4 - d3) + (d5 - d6))                   # edge bc
+    zero, one = np.zeros_like(d1), np.ones_like(d1)
+    conds = [
+        (d1 <= 0) & (d2 <= 0),                                   # vertex a
+        (d3 >= 0) & (d4 <= d3),                                  # vertex b
+        (vc <= 0) & (d1 >= 0) & (d3 <= 0),                       # edge ab
+        (d6 >= 0) & (d5 <= d6),                                  # vertex c
+        (vb <= 0) & (d2 >= 0) & (d6 <= 0),                       # edge ac
+        (va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0),         # edge bc
+    ]
+    # barycentric weights of b and c in each region (a gets the rest)
+    wb = np.select(conds, [zero, one, v_ab, zero, zero, 1.0 - w_bc], v_in)
+    wc = np.select(conds, [zero, zero, zero, one, w_ac, w_bc], w_in)
+    return a + wb[..., None] * ab + wc[..., None] * ac
+
+
+def min_distance(points: np.ndarray, tris: np.ndarray) -> float:
+    """Least distance from any of ``points`` (n, 3) to any triangle of ``tris`` (m, 3, 3);
+    inf when either is empty."""
+    if len(points) == 0 or len(tris) == 0:
+        return float("inf")
+    best = float("inf")
+    step = max(1, _CHUNK // len(tris))
+    a, b, c = tris[None, :, 0], tris[None, :, 1], tris[None, :, 2]
+    for i in range(0, len(points), step):
+        p = points[i:i + step, None, :]
+        q = closest_points(p, a, b, c)
+        best = min(best, float(np.sqrt(np.einsum("...i,...i->...", q - p, q - p).min())))
+    return best
+
+
+def interface_frames(lattice: np.ndarray, side: str):
+    """Local joint frames along the interface of a receiving cell.
+
+    ``lattice`` is the receiver's (m+1, n+1, 2, 3) cell lattice (u, v, t); the
+    interface is its u = 0 column for a "right" joint and its v = 0 row for a
+    "top" joint. Returns ``(points, a, b, t)``, each (k, 3): mid-thickness
+    points along the interface and unit axes along the edge (a), into the
+    receiver (b) and towards the offset face (t).
+    """
+    if side == "right":
+        face, inner = lattice[0], lattice[1]
+    else:
+        face, inner = lattice[:, 0], lattice[:, 1]
+    mid = 0.5 * (face[:, 0] + face[:, 1])
+    t = _unit(face[:, 1] - face[:, 0])
+    a = np.gradient(mid, axis=0)
+    a = _unit(a - np.einsum("ij,ij->i", a, t)[:, None] * t)
+    b = np.cross(t, a)
+    into = 0.5 * (inner[:, 0] + inner[:, 1]) - mid
+    b *= np.where(np.einsum("ij,ij->i", b, into) < 0, -1.0, 1.0)[:, None]
+    return mid, a, b, t
+
+
+def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
+    """Clearance (mm) on each side of one tab, and which sides the insertion path opens.
+
+    Parameters
+    ----------
+    tab_V, tab_F : (n, 3) float, (m, 3) int
+        The tab part (owner unit within the receiver's cell), mm.
+    rec_V, rec_F : the receiving unit's mesh, mm.
+    frames : (points, a, b, t) from :func:`interface_frames`.
+    sweep : (3,) unit vector w, the direction the tab travels relative to the receiver, or None.
+    search : float, mm; farther walls are not looked for (the side reads as open).
+
+    Returns ``{side: (clearance mm or None when no wall within search, entry bool)}`` for
+    the sides that have triangles.
+    """
+    pts, fa, fb, ft = frames
+    tri = tab_V[tab_F]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area2 = np.linalg.norm(n, axis=1)
+    keep = area2 > 0
+    tri, n = tri[keep], n[keep] / area2[keep, None]
+    if len(tri) == 0:
+        return {}
+    cen = tri.mean(axis=1)
+    k = np.argmin(((cen[:, None, :] - pts[None, :, :]) ** 2).sum(-1), axis=1)
+    comps = np.stack([np.einsum("ij,ij->i", n, fa[k]), np.einsum("ij,ij->i", n, fb[k]),
+                      np.einsum("ij,ij->i", n, ft[k])], axis=1)
+    axis = np.argmax(np.abs(comps), axis=1)
+    positive = comps[np.arange(len(comps)), axis] > 0
+    label = np.where(axis == 0, np.where(positive, 1, 0),
+                     np.where(axis == 1, np.where(positive, 2, -1), np.where(positive, 4, 3)))
+
+    lo = tab_V.min(0) - search
+    hi = tab_V.max(0) + search
+    rtri = rec_V[rec_F]
+    near = np.all(rtri.max(1) >= lo, axis=1) & np.all(rtri.min(1) <= hi, axis=1)
+    rtri = rtri[near]
+    rn = _unit(np.cross(rtri[:, 1] - rtri[:, 0], rtri[:, 2] - rtri[:, 0]))
+
+    out = {}
+    for s, name in enumerate(SIDES):
+        mine = label == s
+        if not mine.any():
+            continue
+        normal = _unit(n[mine].sum(0))
+        facing = rtri[(rn @ normal) < -FACING_COS]
+        side_tris = tri[mine]
+        side_pts = np.unique(side_tris.reshape(-1, 3), axis=0)
+        d = min(min_distance(side_pts, facing), min_distance(np.unique(facing.reshape(-1, 3), axis=0), side_tris))
+        entry = bool(sweep is not None and float(np.dot(sweep, normal)) > ENTRY_COS)
+        out[name] = (d if d <= search else None, entry)
+    return out
+
+
+def sweep_direction(a_info: dict, b_info: dict):
+    """Direction (unit 3-vector) in which A's tab travels relative to B's notch, from the manifest:
+    B's insertion direction when B is placed after A, minus A's when B came first; None when unknown."""
+    try:
+        oa, ob = float(a_info["order"]), float(b_info["order"])
+        if ob > oa:
+            d = np.asarray(b_info["insertion_direction"], dtype=np.float64).reshape(3)
+        else:
+            d = -np.asarray(a_info["insertion_direction"], dtype=np.float64).reshape(3)
+    except (KeyError, TypeError, ValueError):
+        return None
+    norm = float(np.linalg.norm(d))
+    return d / norm if np.isfinite(norm) and norm > 0 else None
+
+
+def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool = False):
+    """Per-side clearance of every tab the tab check found, and the verdict.
+
+    Parameters
+    ----------
+    units : {id: LoadedUnit}
+    parts : {"A->B": (A id, B id, joint side "right"/"top", tab part Manifold)}
+        As collected by ``check_tab_clearance(..., parts=...)``.
+    frames_of : callable (B row, B column, joint side) -> frames, or None on failure.
+    expected_mm : tolerance + joint gap (mm).
+
+    Returns ``(figures, failures)``. Figures: joints_measured, sides_measured,
+    entry_sides, expected_clearance, min_side_clearance / max_side_clearance
+    (over the sides that must fit, mm) and their ratios to the expected clearance,
+    failing_joints, and ``joints``: {"A->B": {"clearance": {side: mm or None},
+    "entry": [sides], "ok": bool}}.
+    """
+    from tqdm import tqdm
+
+    search = SEARCH_FACTOR * expected_mm
+    lo_ok, hi_ok = LOW * expected_mm, HIGH * expected_mm
+    failures: list[str] = []
+    failing: list[str] = []
+    table: dict = {}
+    lo = hi = None
+    sides = entries = 0
+    for name, (a_id, b_id, side, part) in tqdm(sorted(parts.items()), desc="measuring fit", unit="joint",
+                                               disable=not progress):
+        a, b = units[a_id], units[b_id]
+        frames = frames_of(b.row, b.column, side)
+        if frames is None:
+            failures.append(f"fit: {name}: not measured, no nominal interface for {b_id}")
+            failing.append(name)
+            continue
+        mesh = part.to_mesh64()
+        tv = np.asarray(mesh.vert_properties[:, :3], dtype=np.float64)
+        tf = np.asarray(mesh.tri_verts, dtype=np.int64)
+        sweep = sweep_direction(a.info, b.info)
+        got = side_clearances(tv, tf, b.V, b.F, frames, sweep, search)
+        ok = True
+        problems = []
+        for s in SIDES:
+            if s not in got:
+                ok = False
+                problems.append(f"{s} has no face")
+                continue
+            c, entry = got[s]
+            sides += 1
+            entries += entry
+            if entry:
+                if c is not None and c < lo_ok:
+                    ok = False
+                    problems.append(f"{s} (entry side) {c:.4g} mm too tight")
+                continue
+            if c is None:
+                ok = False
+                problems.append(f"{s} has no notch wall within {search:.3g} mm")
+                continue
+            lo = c if lo is None else min(lo, c)
+            hi = c if hi is None else max(hi, c)
+            if not lo_ok <= c <= hi_ok:
+                ok = False
+                problems.append(f"{s} {c:.4g} mm too {'tight' if c < lo_ok else 'loose'}")
+        table[name] = {"side": side, "ok": ok,
+                       "clearance": {s: got[s][0] for s in SIDES if s in got},
+                       "entry": [s for s in SIDES if s in got and got[s][1]]}
+        if not ok:
+            failing.append(name)
+            failures.append(f"fit: {name}: " + "; ".join(problems) +
+                            f" (expected {expected_mm:.4g} mm, accepted {lo_ok:.4g}..{hi_ok:.4g} mm)")
+    figures = {
+        "method": "exact vertex-to-triangle distances between each tab side and the notch walls facing it",
+        "joints_measured": len(table),
+        "sides_measured": sides,
+        "entry_sides": entries,
+        "expected_clearance": expected_mm,
+        "min_side_clearance": lo,
+        "max_side_clearance": hi,
+        "min_side_ratio": None if lo is None else lo / expected_mm,
+        "max_side_ratio": None if hi is None else hi / expected_mm,
+        "failing_joints": failing,
+        "joints": table,
+    }
+    return figures, failures
+
+
+__all__ = ["SIDES", "check_fit", "closest_points", "interface_frames", "min_distance", "side_clearances",
+           "sweep_direction"]

@@ -25,6 +25,7 @@ WRITERS: list[tuple[str, str]] = [
     # writer that records plates in it
     ("rhino", "brickwork.export.rhino:write_3dm"),
     ("glb", "brickwork.export.glb:write_glb"),
+    ("guide", "brickwork.guide:write_guide"),
 ]
 
 

@@ -12,11 +12,11 @@ import argparse
 import sys
 
 from brickwork import __version__
-from brickwork.cli import build, check, printers
+from brickwork.cli import build, check, guide, printers
 from brickwork.errors import BrickworkError, DesignError, GeometryError, OutputError
 
 PROG = "brickwork"
-SUBCOMMANDS = (build, check, printers)
+SUBCOMMANDS = (build, check, printers, guide)
 
 
 def make_parser() -> argparse.ArgumentParser:

@@ -7,9 +7,9 @@ Contents, in the design's length unit (``design.units``; the file's
   surface named ``design surface``. A ``surface`` form (inline NURBS or a Rhino
   file) and the flat ``rectangle`` and corner ``quad`` forms are written
   exactly; a Coons ``quad`` (edges) and ``two-curves`` are written as the
-  degree-1 NURBS surface through the build's sample lattice, as dense as the
-  units' facets (``unit.chord_tolerance``: the tests hold it to that distance
-  from the true surface).
+  degree-1 NURBS surface through the build's sample lattice (which follows
+  ``unit.chord_tolerance``) with every step halved, which keeps it within the
+  chord tolerance of the true surface (the tests measure it).
   Its user string ``representation`` says which.
 * layers ``TLE TIB TRE MLE IB MRE BLE BIB BRE``, one per typology, each with its
   colour (:mod:`brickwork.export.colours`); every unit is a mesh named by its id
@@ -149,12 +149,24 @@ def design_surface(model, scale: float):
         return (_nurbs(rhino3dm, 1, 1, corners * scale, np.ones((2, 2)), knots, knots),
                 "exact NURBS (bilinear)")
     g = model.grid
-    ku = np.concatenate([[g.lattice_u[0]], g.lattice_u, [g.lattice_u[-1]]])
-    kv = np.concatenate([[g.lattice_v[0]], g.lattice_v, [g.lattice_v[-1]]])
+    lu, lv = _halved(np.asarray(g.lattice_u, float)), _halved(np.asarray(g.lattice_v, float))
+    pts = model.surface.evaluate(lu[:, None], lv[None, :])
+    if model.grid.closed_u:
+        pts[-1] = pts[0]
+    ku = np.concatenate([[lu[0]], lu, [lu[-1]]])
+    kv = np.concatenate([[lv[0]], lv, [lv[-1]]])
     tol = model.design.unit.chord_tolerance
-    return (_nurbs(rhino3dm, 1, 1, model.inner * scale, np.ones(model.inner.shape[:2]), ku, kv),
-            f"degree-1 NURBS through the build's {len(g.lattice_u)} x {len(g.lattice_v)} sample lattice, "
-            f"as dense as the units' facets (unit.chord_tolerance = {tol:g} mm)")
+    return (_nurbs(rhino3dm, 1, 1, pts * scale, np.ones(pts.shape[:2]), ku, kv),
+            f"degree-1 NURBS through {len(lu)} x {len(lv)} samples: the build's lattice (which follows "
+            f"unit.chord_tolerance = {tol:g} mm) with every step halved")
+
+
+def _halved(t: np.ndarray) -> np.ndarray:
+    """Parameter samples ``t`` with the midpoint of every step added."""
+    out = np.empty(2 * len(t) - 1)
+    out[0::2] = t
+    out[1::2] = 0.5 * (t[:-1] + t[1:])
+    return out
 
 
 def _nurbs(rhino3dm, p: int, q: int, points: np.ndarray, weights: np.ndarray, knots_u, knots_v):

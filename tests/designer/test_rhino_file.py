@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,11 +12,14 @@ import rhino3dm
 
 from brickwork.export.colours import TYPOLOGY_COLOURS
 from brickwork.export.manifest import read_manifest
-from brickwork.export.rhino import FIXED_TIME, SURFACE_LAYER, write_3dm
+from brickwork.design import load_design
+from brickwork.export.rhino import FIXED_TIME, SURFACE_LAYER, design_surface, write_3dm
 from brickwork.export.stl import read_stl
 from brickwork.lengths import factor
 from brickwork.model import Model
 from brickwork.typology import TYPOLOGIES
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _read(out):
@@ -105,24 +109,31 @@ def test_exact_surfaces_evaluate_like_the_design(folders):
                 assert np.allclose([p.X, p.Y, p.Z], want, atol=1e-9 * model.bbox_diagonal * k), (name, u, v)
 
 
-def test_sampled_surface_stays_within_the_chord_tolerance(folders):
+def _worst_distance(ns, surface, scale, n=(121, 41)):
+    """Largest distance between the file's surface and the design's, over a grid of parameters."""
+    worst = 0.0
+    for u in np.linspace(0.0, 1.0, n[0]):
+        for v in np.linspace(0.0, 1.0, n[1]):
+            p = ns.PointAt(float(u), float(v))
+            q = surface.evaluate(np.array(u), np.array(v)) * scale
+            worst = max(worst, float(np.linalg.norm(np.array([p.X, p.Y, p.Z]) - q)))
+    return worst
+
+
+def test_sampled_surfaces_stay_within_the_chord_tolerance(folders):
     out = folders("ring")
     m = read_manifest(out / "manifest.json")
     model = Model.from_manifest(m)
     srf = _by_name(_read(out))[SURFACE_LAYER]
     assert srf.Attributes.GetUserString("representation").startswith("degree-1 NURBS")
-    ns = srf.Geometry
-    g = model.grid
-    # between lattice samples, where a piecewise-bilinear surface is farthest from the true one
-    uu = 0.5 * (g.lattice_u[:-1] + g.lattice_u[1:])
-    vv = 0.5 * (g.lattice_v[:-1] + g.lattice_v[1:])
-    worst = 0.0
-    for u in uu[::3]:
-        for v in vv:
-            p = ns.PointAt(float(u), float(v))
-            q = model.surface.evaluate(np.array(u), np.array(v)) / factor(m["design"]["units"])
-            worst = max(worst, float(np.linalg.norm(np.array([p.X, p.Y, p.Z]) - q)))
-    assert 0.0 < worst <= model.design.unit.chord_tolerance
+    k = 1.0 / factor(m["design"]["units"])
+    worst = _worst_distance(srf.Geometry, model.surface, k)
+    assert 0.0 < worst <= model.design.unit.chord_tolerance * k
+    # a Coons patch (four curved edges), straight from the model
+    coons = Model(load_design(EXAMPLES / "coons-wall.toml", {"rows": 2, "columns": 2}))
+    ns, representation = design_surface(coons, 1.0)
+    assert representation.startswith("degree-1 NURBS")
+    assert 0.0 < _worst_distance(ns, coons.surface, 1.0) <= coons.design.unit.chord_tolerance
 
 
 def test_bytes_carry_no_path_or_time(folders, tmp_path):

@@ -135,12 +135,12 @@ def fewest_units(design, surface=None, margin: float | None = None):
     margin = safety_margin(printer) if margin is None else margin
     bed = np.asarray(printer.bed, dtype=np.float64)
     lu, lv = est.lengths()
-    diag = float(np.linalg.norm(bed))
     if est.T + 2 * margin > float(bed.max()) and est.T > float(np.sort(bed)[1]):
         raise DesignError("printer", f"units {est.T:g} mm thick cannot fit the bed of {printer.name} "
                                      f"({' x '.join(f'{b:g}' for b in bed)} mm) whatever the grid")
-    c_lo = max(3 if est.closed else 1, math.ceil(lu / diag))
-    r_lo = max(1, math.ceil(lv / diag))
+    # a curved cell's arc may be longer than the bed's diagonal while its chord fits: start at 1
+    c_lo = 3 if est.closed else 1
+    r_lo = 1
     c_hi = min(MAX_SEARCH, max(c_lo, math.ceil(4 * lu / bed.min()) + 1))
     r_hi = min(MAX_SEARCH, max(r_lo, math.ceil(4 * lv / bed.min()) + 1))
 

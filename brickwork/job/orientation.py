@@ -9,7 +9,8 @@
 * ``fdm`` and ``concrete`` (extrusion): the unit rests on a face of its convex
   hull. A face is *flat enough* when triangles pointing straight down (within
   ``FLAT_DEGREES``) and lying within ``CONTACT_MM`` of the bed cover at least
-  ``MIN_CONTACT_FRACTION`` of the footprint. Of the flat faces whose
+  ``MIN_CONTACT_FRACTION`` of the footprint (the smallest rectangle around
+  the unit's plan in that position). Of the flat faces whose
   orientation fits the bed and whose contact is at least ``STABLE_CONTACT`` of
   the largest such contact (a stable base: a slab lies on its front or back,
   not on an edge), the one with the least overhang (downward area steeper than

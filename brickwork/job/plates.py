@@ -148,15 +148,17 @@ def plan_summary(prints, placements, printer, method, three_d, mm_per_unit, fold
     }
 
 
-def print_entry(p: UnitPrint, pl, transform, mm_per_unit: float, folder: str) -> dict:
+def print_entry(p: UnitPrint, pl, transform, mm_per_unit: float, folder: str, bed) -> dict:
     o = p.orientation
+    # the margin as placed (a quarter turn on the plate swaps the footprint's sides)
+    margin = float(np.min(np.asarray(bed, dtype=np.float64) - np.asarray(pl.size, dtype=np.float64)))
     return {
         "plate": pl.plate + 1,
         "plate_file": f"{folder}/{plate_name(pl.plate + 1)}",
         "transform": transform,
         "position": [x / mm_per_unit for x in pl.position],
         "size": [x / mm_per_unit for x in pl.size],
-        "bed_margin": o.margin / mm_per_unit,
+        "bed_margin": margin / mm_per_unit,
         "orientation": {"method": o.method, "face": o.face, "why": o.why},
     }
 
@@ -179,7 +181,7 @@ def write_plates(out, model, design, progress: bool = False) -> dict:
     summary = plan_summary(prints, placements, printer, method, three_d, f, PLATES_DIR, ids)
     for e, p, pl in zip(manifest["units"], prints, placements):
         assert e["id"] == p.id
-        e["print"] = print_entry(p, pl, transforms[p.id], f, PLATES_DIR)
+        e["print"] = print_entry(p, pl, transforms[p.id], f, PLATES_DIR, printer.bed)
     manifest["plates"] = summary
     write_manifest(mpath, manifest)
     return summary

@@ -192,3 +192,24 @@ def test_large_grid_is_cut_into_legible_sheets(tmp_path):
         assert float(svg.get("height").removesuffix("mm")) <= BOX_H + 1e-6
         sizes = [float(t.get("font-size")) for t in s.iter(f"{S}text") if t.get("class") == "id"]
         assert min(sizes) >= 2.0        # mm: about 6 pt, legible in print
+
+
+def test_without_the_surface_the_guide_falls_back_to_a_schematic(folders, tmp_path, monkeypatch):
+    import shutil
+
+    from brickwork.errors import DesignError
+    from brickwork.export import folder
+
+    def gone(manifest, model=None):
+        raise DesignError("form.file", "the Rhino file has gone")
+
+    monkeypatch.setattr(folder, "model_of", gone)
+    out = tmp_path / "copy"
+    shutil.copytree(folders("ring"), out)
+    write_guide(out)
+    root = _page(out)
+    ids = [g.get("data-id") for g in _units(root)]
+    assert sorted(ids) == sorted(e["id"] for e in read_manifest(out / "manifest.json")["units"])
+    assert not [x for x in root.iter(f"{S}path") if x.get("class") == "arrow"]
+    notes = [p.text for p in root.iter(f"{H}p") if p.get("class") == "note"]
+    assert any("schematic" in n and "the Rhino file has gone" in n for n in notes)

@@ -18,12 +18,12 @@ normal n, the clearance is the least distance between the side's triangles and
 the triangles of B facing it (outward normal of B within 60 degrees of -n) that
 lie within 3 x the expected clearance of the tab: exact point-to-triangle
 distances, in float64, from every vertex of the side to those triangles of B and
-from every vertex of those triangles to the side's triangles. This is the exact
-least distance between the two surfaces wherever the closest approach involves a
-vertex of either mesh (always, for the parallel faces of a tab and its notch);
-only an approach between two crossing edges, not at a vertex, is not sampled,
-and then the figure is at most the length of those edges too large. The files
-are float32, so figures are good to about 1e-6 of the model's size.
+from every vertex of those triangles to the side's triangles, and exact
+segment-to-segment distances between their edges. Two triangles that do not
+intersect are closest at a vertex of one against the other or between two
+edges, so this is the exact least distance between the side and the walls
+facing it (the same figure as manifold3d's ``min_gap`` over all sides). The
+files are float32, so figures are good to about 1e-7 of the model's size.
 
 A side that the insertion path opens (the notch is the grown tab swept along the
 direction w in which the tab travels relative to the receiver; a side whose
@@ -100,6 +100,57 @@ def min_distance(points: np.ndarray, tris: np.ndarray) -> float:
     return best
 
 
+def segment_distances(p1, q1, p2, q2) -> np.ndarray:
+    """Least distances between segments p1-q1 and p2-q2 (broadcastable (..., 3)).
+
+    Ericson, *Real-Time Collision Detection*, 5.1.9, vectorised (degenerate
+    segments are points)."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = np.einsum("...i,...i->...", d1, d1)
+    e = np.einsum("...i,...i->...", d2, d2)
+    f = np.einsum("...i,...i->...", d2, r)
+    c = np.einsum("...i,...i->...", d1, r)
+    b = np.einsum("...i,...i->...", d1, d2)
+    a, e, f, c, b = np.broadcast_arrays(a, e, f, c, b)
+    safe_a = np.where(a > 0, a, 1.0)
+    safe_e = np.where(e > 0, e, 1.0)
+    den = a * e - b * b
+    s = np.where(den > 0, np.clip((b * f - c * e) / np.where(den > 0, den, 1.0), 0.0, 1.0), 0.0)
+    tnom = b * s + f
+    s = np.where(tnom < 0, np.clip(-c / safe_a, 0.0, 1.0), np.where(tnom > e, np.clip((b - c) / safe_a, 0.0, 1.0), s))
+    t = np.clip(tnom / safe_e, 0.0, 1.0)
+    # degenerate segments (points): e = 0 -> t = 0, s from the point; a = 0 -> s = 0
+    s = np.where(e > 0, s, np.clip(-c / safe_a, 0.0, 1.0))
+    t = np.where(e > 0, t, 0.0)
+    s = np.where(a > 0, s, 0.0)
+    t = np.where(a > 0, t, np.where(e > 0, np.clip(f / safe_e, 0.0, 1.0), 0.0))
+    gap = (p1 + d1 * s[..., None]) - (p2 + d2 * t[..., None])
+    return np.sqrt(np.einsum("...i,...i->...", gap, gap))
+
+
+def _edges(tris: np.ndarray) -> np.ndarray:
+    """Edges (k, 2, 3) of triangles (m, 3, 3), each once (shared edges are not repeated)."""
+    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    a, b = e[:, 0], e[:, 1]
+    # endpoints in lexicographic order, so both directions of an edge give one row
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & ((a[:, 1] > b[:, 1]) | ((a[:, 1] == b[:, 1]) & (a[:, 2] > b[:, 2]))))
+    lo = np.where(swap[:, None], b, a)
+    hi = np.where(swap[:, None], a, b)
+    return np.unique(np.concatenate([lo, hi], axis=1), axis=0).reshape(-1, 2, 3)
+
+
+def min_edge_distance(e1: np.ndarray, e2: np.ndarray) -> float:
+    """Least distance between any edge of ``e1`` (n, 2, 3) and any of ``e2`` (m, 2, 3); inf if empty."""
+    if len(e1) == 0 or len(e2) == 0:
+        return float("inf")
+    best = float("inf")
+    step = max(1, _CHUNK // len(e2))
+    for i in range(0, len(e1), step):
+        d = segment_distances(e1[i:i + step, None, 0], e1[i:i + step, None, 1], e2[None, :, 0], e2[None, :, 1])
+        best = min(best, float(d.min()))
+    return best
+
+
 def interface_frames(lattice: np.ndarray, side: str):
     """Local joint frames along the interface of a receiving cell.
 
@@ -171,7 +222,8 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
         facing = rtri[(rn @ normal) < -FACING_COS]
         side_tris = tri[mine]
         side_pts = np.unique(side_tris.reshape(-1, 3), axis=0)
-        d = min(min_distance(side_pts, facing), min_distance(np.unique(facing.reshape(-1, 3), axis=0), side_tris))
+        d = min(min_distance(side_pts, facing), min_distance(np.unique(facing.reshape(-1, 3), axis=0), side_tris),
+                min_edge_distance(_edges(side_tris), _edges(facing)))
         entry = bool(sweep is not None and float(np.dot(sweep, normal)) > ENTRY_COS)
         out[name] = (d if d <= search else None, entry)
     return out
@@ -263,7 +315,8 @@ def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool 
             failures.append(f"fit: {name}: " + "; ".join(problems) +
                             f" (expected {expected_mm:.4g} mm, accepted {lo_ok:.4g}..{hi_ok:.4g} mm)")
     figures = {
-        "method": "exact vertex-to-triangle distances between each tab side and the notch walls facing it",
+        "method": "exact least distance (vertex-triangle and edge-edge) between each tab side and the notch "
+                  "walls facing it",
         "joints_measured": len(table),
         "sides_measured": sides,
         "entry_sides": entries,
@@ -278,5 +331,5 @@ def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool 
     return figures, failures
 
 
-__all__ = ["SIDES", "check_fit", "closest_points", "interface_frames", "min_distance", "side_clearances",
-           "sweep_direction"]
+__all__ = ["SIDES", "check_fit", "closest_points", "interface_frames", "min_distance", "min_edge_distance",
+           "segment_distances", "side_clearances", "sweep_direction"]

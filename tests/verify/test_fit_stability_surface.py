@@ -10,7 +10,7 @@ import pytest
 
 from brickwork.cli.main import main
 from brickwork.verify.check import REPORT_FILE, run_check
-from brickwork.verify.fit import SIDES, closest_points, min_distance
+from brickwork.verify.fit import SIDES, closest_points, min_distance, segment_distances
 
 TOL = 0.2  # tests/verify/conftest.py
 
@@ -37,6 +37,21 @@ def test_closest_points_against_brute_force():
     assert np.all(brute - d < 2e-2 * (1 + np.abs(tri).max()))
     assert min_distance(p, tri) == pytest.approx(d.min())
     assert min_distance(p[:0], tri) == math.inf
+
+
+def test_segment_distances_against_brute_force():
+    rng = np.random.default_rng(3)
+    p1, q1, p2, q2 = rng.normal(size=(4, 50, 3))
+    q2[:5] = p2[:5]                                              # a few segments that are points
+    d = segment_distances(p1, q1, p2, q2)
+    s = np.linspace(0, 1, 401)
+    a = p1[:, None] + s[None, :, None] * (q1 - p1)[:, None]      # (50, 401, 3)
+    b = p2[:, None] + s[None, :, None] * (q2 - p2)[:, None]
+    brute = np.linalg.norm(a[:, :, None] - b[:, None, :], axis=-1).min(axis=(1, 2))
+    assert np.all(d <= brute + 1e-12) and np.all(brute - d < 1e-2)
+    # crossing segments: the distance is the offset between them
+    assert segment_distances(np.array([-1.0, 0, 0]), np.array([1.0, 0, 0]),
+                             np.array([0.0, -1, 0.3]), np.array([0.0, 1, 0.3])) == pytest.approx(0.3)
 
 
 # --- hand-built walls ------------------------------------------------------------

@@ -1,4 +1,11 @@
-"""Bed fit: every unit fits the printer's build volume in some orientation."""
+"""Bed fit: every unit fits the printer's build volume, in its recorded print orientation.
+
+A unit whose manifest entry records a plate placement (``"print"``, written by
+:mod:`brickwork.job.plates`) is checked there: its mesh moved by the recorded
+transform must lie inside the bed. Older manifests without one are checked in
+some orientation (the boxes of :func:`box_candidates`). :func:`check_plates`
+checks the plates themselves.
+"""
 
 from __future__ import annotations
 
@@ -47,8 +54,19 @@ def fit_margin(V: np.ndarray, bed_sorted: np.ndarray, min_volume_box: bool = Tru
     return best, best_ext
 
 
-def check_bed_fit(units: dict[str, LoadedUnit], bed_mm, progress: bool = False):
-    """Sorted box extents of each unit must not exceed the sorted bed dimensions.
+def placed_margin(V_mm: np.ndarray, transform, mm_per_unit: float, bed_mm) -> tuple[float, float]:
+    """The unit moved by its recorded 3 x 4 ``transform`` (length unit): (how far (mm) it sticks out
+    of the bed, 0 when inside; its margin: the bed minus its box, least over the axes)."""
+    T = np.asarray(transform, dtype=np.float64)
+    P = V_mm @ T[:, :3].T + T[:, 3] * mm_per_unit
+    bed = np.asarray(bed_mm, dtype=np.float64)
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    out = float(max(0.0, -lo.min(), np.max(hi - bed)))
+    return out, float(np.min(bed - (hi - lo)))
+
+
+def check_bed_fit(units: dict[str, LoadedUnit], bed_mm, progress: bool = False, mm_per_unit: float | None = None):
+    """Each unit inside the bed in its recorded orientation (with ``mm_per_unit``), else in some orientation.
 
     Returns ``(figures, failures)``; figures: units_fitting, units_checked,
     bed (mm), worst_margin_mm (smallest margin over all units; negative = too
@@ -65,6 +83,18 @@ def check_bed_fit(units: dict[str, LoadedUnit], bed_mm, progress: bool = False):
         if u.V is None or len(u.V) == 0:
             continue
         checked += 1
+        placement = (u.info or {}).get("print") if mm_per_unit else None
+        if placement and "transform" in placement:
+            # rounding of the recorded transform (9 digits) and float32 files: a few nm
+            out, margin = placed_margin(u.V, placement["transform"], mm_per_unit, bed_mm)
+            if worst is None or margin < worst:
+                worst, worst_id = margin, u.id
+            if out <= 1e-6 * float(np.max(bed_mm)):
+                fitting += 1
+            else:
+                failures.append(f"bed: {u.id}: in its recorded print orientation (plate {placement.get('plate')}) "
+                                f"it sticks out of the bed by {out:.3g} mm")
+            continue
         margin, ext = fit_margin(u.V, bed_sorted, min_volume_box=u.manifold is not None)
         if worst is None or margin < worst:
             worst, worst_id = margin, u.id
@@ -82,4 +112,71 @@ def check_bed_fit(units: dict[str, LoadedUnit], bed_mm, progress: bool = False):
         "worst_margin_mm": worst,
         "worst_margin_unit": worst_id,
     }
+    return figures, failures
+
+
+def check_plates(out_dir, manifest: dict, mm_per_unit: float):
+    """Plates: every unit on exactly one plate, no two boxes on a plate closer than the spacing,
+    each plate file holding exactly its units' names.
+
+    Returns ``(figures, failures)``; a manifest without plates gives ``{"plates": 0}`` and no failure.
+    """
+    import re
+    import zipfile
+    from pathlib import Path
+
+    plates = manifest.get("plates")
+    failures: list[str] = []
+    if not plates:
+        return {"plates": 0}, failures
+    units = manifest["units"]
+    tech = plates.get("technology", "fdm")
+    spacing = float(plates.get("spacing", 0.0)) * mm_per_unit
+    eps = 1e-6 * max(float(b) for b in plates.get("bed", [1.0])) * mm_per_unit
+    axes = 3 if tech == "powder" else 2
+    by_plate: dict[int, list] = {}
+    for u in units:
+        pr = u.get("print")
+        if not pr:
+            failures.append(f"plates: {u['id']} is on no plate")
+            continue
+        lo = np.asarray(pr["position"], dtype=np.float64) * mm_per_unit
+        by_plate.setdefault(int(pr["plate"]), []).append((u["id"], lo, lo + np.asarray(pr["size"]) * mm_per_unit))
+    for k, members in sorted(by_plate.items()):
+        lo = np.array([m[1] for m in members])[:, :axes]
+        hi = np.array([m[2] for m in members])[:, :axes]
+        # pairwise gaps along each axis; two boxes clash when no axis separates them by the spacing
+        gap = np.maximum(lo[None, :, :] - hi[:, None, :], lo[:, None, :] - hi[None, :, :]).max(axis=2)
+        np.fill_diagonal(gap, np.inf)
+        for i, j in zip(*np.nonzero(np.triu(gap < spacing - eps))):
+            failures.append(f"plates: {members[i][0]} and {members[j][0]} on plate {k} are "
+                            f"{gap[i, j]:.3g} mm apart, less than the spacing {spacing:g} mm")
+    listed = {}
+    for entry in plates.get("files", []):
+        path = Path(out_dir) / entry["file"]
+        try:
+            with zipfile.ZipFile(path) as zf, zf.open("3D/3dmodel.model") as fh:
+                names = []
+                tail = b""
+                for chunk in iter(lambda: fh.read(1 << 20), b""):
+                    text = tail + chunk
+                    # cut at a tag's start: every tag before it is whole (names hold no '<')
+                    cut = max(text.rfind(b"<", 0, max(0, len(text) - 512)), 0)
+                    names += re.findall(rb'<object id="[0-9]+" name="([^"]*)"', text[:cut])
+                    tail = text[cut:]
+                names += re.findall(rb'<object id="[0-9]+" name="([^"]*)"', tail)
+        except (OSError, KeyError, zipfile.BadZipFile) as exc:
+            failures.append(f"plates: cannot read {entry['file']}: {exc}")
+            continue
+        names = [n.decode() for n in names]
+        if names != list(entry.get("ids", [])):
+            failures.append(f"plates: {entry['file']} holds {len(names)} objects that are not the manifest's "
+                            f"{len(entry.get('ids', []))} ids of that plate")
+        for n in names:
+            listed[n] = listed.get(n, 0) + 1
+    for u in units:
+        if listed.get(u["id"], 0) != 1:
+            failures.append(f"plates: {u['id']} is in {listed.get(u['id'], 0)} plate files, not exactly one")
+    figures = {"plates": len(by_plate), "lower_bound": plates.get("lower_bound"),
+               "units_placed": sum(len(m) for m in by_plate.values())}
     return figures, failures

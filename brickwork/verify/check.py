@@ -39,7 +39,7 @@ from brickwork import lengths
 from brickwork.errors import BrickworkError, OutputError
 from brickwork.export.manifest import read_manifest
 from brickwork.verify.assembly import check_assembly
-from brickwork.verify.bed import check_bed_fit
+from brickwork.verify.bed import check_bed_fit, check_plates
 from brickwork.verify.budget import check_budget
 from brickwork.verify.deviation import check_deviation
 from brickwork.verify.fit import check_fit
@@ -308,7 +308,8 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
     if cells is not None:
         failures += cells.failures
 
-    add("bed", *check_bed_fit(units, bed, progress))
+    add("bed", *check_bed_fit(units, bed, progress, mm_per_unit=f))
+    add("plates", *check_plates(out_dir, manifest, f))
 
     add("assembly", *check_assembly(units, manifest, progress))
 

@@ -219,3 +219,30 @@ def test_fit_bed_from_the_command_line(tmp_path, capsys):
     g = m["grid"]
     assert f"({g['rows']} rows x {g['columns']} columns)" in text and "grid chosen to fit the bed" in text
     assert (g["rows"], g["columns"]) != (2, 3)
+
+
+def test_check_catches_a_unit_moved_off_its_plate(tmp_path):
+    import shutil
+
+    from brickwork.export.manifest import write_manifest
+    from brickwork.verify.check import run_check
+
+    d = small(tmp_path, profile="prusa-mk4")
+    out = tmp_path / "out"
+    build(d, out, workers=1)
+    rep = run_check(out)
+    assert rep.figures["bed"]["ok"] and rep.figures["plates"]["ok"] and rep.figures["plates"]["units_placed"] == 6
+    bad = tmp_path / "bad"
+    shutil.copytree(out, bad)
+    m = read_manifest(bad / "manifest.json")
+    u, v = m["units"][0], m["units"][1]
+    u["print"]["transform"][0][3] += 1000.0                   # off the bed
+    v["print"]["position"] = list(m["units"][2]["print"]["position"])   # on top of another unit
+    v["print"]["plate"] = m["units"][2]["print"]["plate"]
+    m["plates"]["files"][0]["ids"] = m["plates"]["files"][0]["ids"][::-1] + ["Z9"]
+    write_manifest(bad / "manifest.json", m)
+    rep = run_check(bad)
+    fails = "\n".join(rep.failures)
+    assert f"bed: {u['id']}: in its recorded print orientation" in fails
+    assert f"{v['id']} and {m['units'][2]['id']}" in fails or f"{m['units'][2]['id']} and {v['id']}" in fails
+    assert "plates: plates/plate-01.3mf holds" in fails

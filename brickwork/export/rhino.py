@@ -39,7 +39,6 @@ import numpy as np
 from brickwork.export import folder
 from brickwork.export.colours import SURFACE_COLOUR, TYPOLOGY_COLOURS
 from brickwork.lengths import factor
-from brickwork.typology import TYPOLOGIES
 
 FILE_NAME = "model.3dm"
 SURFACE_LAYER = "design surface"
@@ -157,8 +156,8 @@ def design_surface(model, scale: float):
     kv = np.concatenate([[lv[0]], lv, [lv[-1]]])
     tol = model.design.unit.chord_tolerance
     return (_nurbs(rhino3dm, 1, 1, pts * scale, np.ones(pts.shape[:2]), ku, kv),
-            f"degree-1 NURBS through {len(lu)} x {len(lv)} samples: the build's lattice (which follows "
-            f"unit.chord_tolerance = {tol:g} mm) with every step halved")
+            (f"degree-1 NURBS through {len(lu)} x {len(lv)} samples: the build's lattice (which follows "
+             f"unit.chord_tolerance = {tol:g} mm) with every step halved"))
 
 
 def _halved(t: np.ndarray) -> np.ndarray:

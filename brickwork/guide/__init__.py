@@ -113,8 +113,8 @@ def write_guide(out, model=None, design=None) -> Path:
                      + ", ".join(unlabelled[:50]) + (" ..." if len(unlabelled) > 50 else ""))
     sheets = plan(elevation)
     guide = Guide(
-        title=design.name, version=str(manifest.get("brickwork_version", "")), design_unit=unit,
-        design_factor=factor(unit), file_unit=lu, rows=rows, columns=columns, closed_u=closed,
+        title=design.name, version=str(manifest.get("brickwork_version", "")),
+        rows=rows, columns=columns, closed_u=closed,
         ring_closure=(manifest.get("assembly") or {}).get("ring_closure"), units=units, at=at,
         elevation=elevation, arrows=arrows, sheets=sheets,
         overview=overview(elevation) if len(sheets) > 1 else None, facts=facts, notes=notes,

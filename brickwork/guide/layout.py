@@ -72,7 +72,7 @@ def unrolled(model) -> Elevation:
     s = s[:, np.asarray(g.col_index) * REFINE]                            # (R+1, C+1)
 
     # up each column boundary: height across u, drift along u
-    P, Su, _, N = surf.frame(ucol[:, None], vf[None, :])                  # (C+1, nv, 3)
+    P, Su, _, _ = surf.frame(ucol[:, None], vf[None, :])                  # (C+1, nv, 3)
     d = np.diff(P, axis=1)
     uhat = Su[:, :-1] / np.maximum(np.linalg.norm(Su[:, :-1], axis=-1, keepdims=True), 1e-300)
     along = np.einsum("ijk,ijk->ij", d, uhat)

@@ -14,8 +14,13 @@ from html import escape
 
 import numpy as np
 
+from brickwork.export.colours import (
+    TYPOLOGY_COLOURS,
+    TYPOLOGY_NAMES,
+    hex_colour,
+    text_colour,
+)
 from brickwork.export.folder import plate_of
-from brickwork.export.colours import TYPOLOGY_COLOURS, TYPOLOGY_NAMES, hex_colour, text_colour
 from brickwork.guide.sheets import MARGIN_B, Sheet, cell_sizes
 from brickwork.typology import TYPOLOGIES, row_letters
 
@@ -48,9 +53,6 @@ class Guide:
 
     title: str
     version: str
-    design_unit: str
-    design_factor: float      # mm per design unit
-    file_unit: str
     rows: int
     columns: int
     closed_u: bool

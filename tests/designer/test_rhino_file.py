@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import rhino3dm
 
+from brickwork.design import load_design
 from brickwork.export.colours import TYPOLOGY_COLOURS
 from brickwork.export.manifest import read_manifest
-from brickwork.design import load_design
 from brickwork.export.rhino import FIXED_TIME, SURFACE_LAYER, design_surface, write_3dm
 from brickwork.export.stl import read_stl
 from brickwork.lengths import factor
@@ -47,7 +47,7 @@ def test_objects_layers_strings_and_meshes_match_the_folder(folders, name, unit_
     assert [layer.Name for layer in layers] == [SURFACE_LAYER, *TYPOLOGIES]
     colours = {layer.Name: tuple(layer.Color)[:3] for layer in layers}
     assert {t: colours[t] for t in TYPOLOGIES} == TYPOLOGY_COLOURS
-    assert len(set(colours[t] for t in TYPOLOGIES)) == 9
+    assert len({colours[t] for t in TYPOLOGIES}) == 9
 
     objs = _by_name(f)
     assert len(f.Objects) == len(m["units"]) + 1

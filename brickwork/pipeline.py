@@ -187,6 +187,112 @@ def _check_creases(model, degrees: float = 0.5):
             )
 
 
+# --- worker pool and time limit (issue 4) ----------------------------------------------
+DEFAULT_MAX_SECONDS = 3600.0
+# Optimistic rates (units per second per core): a job estimated slower than the limit even
+# at these rates is refused before anything is written; bench/README measures about half.
+BEST_BUILD_RATE = 250.0
+BEST_CHECK_RATE = 100.0
+
+
+def estimate_seconds(units: int, workers: int | None, verify: bool) -> float:
+    """The least time (s) a build of ``units`` can take (see BEST_BUILD_RATE)."""
+    n = max(1, workers or os.cpu_count() or 1)
+    return units / (BEST_BUILD_RATE * n) + (units / BEST_CHECK_RATE if verify else 0.0)
+
+
+def _refuse_too_long(units: int, workers, verify: bool, max_seconds) -> None:
+    from .errors import LimitError
+
+    if not max_seconds:
+        return
+    est = estimate_seconds(units, workers, verify)
+    if est > max_seconds:
+        raise LimitError("limits.max_seconds",
+                         f"{units} units would take at least {est:.0f} s on {max(1, workers or os.cpu_count() or 1)} "
+                         f"worker(s), more than the limit of {max_seconds:g} s; raise it with --max-seconds")
+
+
+def _too_slow(max_seconds, done: int, total: int):
+    from .errors import LimitError
+
+    return LimitError("limits.max_seconds",
+                      f"the build ran longer than the limit of {max_seconds:g} s ({done} of {total} units "
+                      "built) and was stopped; nothing was written; raise the limit with --max-seconds")
+
+
+def _init_worker(cpus):
+    """Pool initializer: pin the worker (``_pin_worker``) and let it die with the build
+    (Linux: a worker of a build killed by SIGKILL gets SIGKILL too, instead of idling on)."""
+    _pin_worker(cpus)
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)      # PR_SET_PDEATHSIG
+        if os.getppid() == 1:                       # the build died before prctl took effect
+            os._exit(1)
+    except (OSError, AttributeError):               # not Linux: nothing to do
+        pass
+
+
+def _results(batches, workers: int, deadline, max_seconds):
+    """Worker results of ``batches`` in order (a generator; ``close()`` stops the workers).
+
+    A ``concurrent.futures.ProcessPoolExecutor`` (fork, workers pinned by
+    ``_init_worker``): a worker that dies (SIGKILL, out of memory) breaks the pool
+    and fails the build with GeometryError naming the units in progress, where a
+    ``multiprocessing.Pool`` would wait forever. A worker's own exception (a
+    GeometryError naming its unit) is raised as it is. Past ``deadline``
+    (perf_counter time) the build stops with LimitError.
+    """
+    import concurrent.futures as cf
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .errors import GeometryError
+
+    total = sum(len(b[1]) for b in batches)
+    done = 0
+    if workers == 1:
+        for batch in batches:
+            if deadline is not None and time.perf_counter() > deadline:
+                raise _too_slow(max_seconds, done, total)
+            res = _build_batch(batch)
+            done += len(res)
+            yield res
+        return
+    ctx = mp.get_context("fork")
+    avail = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    cpus = tuple(avail) if len(avail) >= workers else ()
+    ex = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(cpus,))
+    futures = []
+    finished = False
+    try:
+        futures = [ex.submit(_build_batch, b) for b in batches]
+        for fut, (_, tile) in zip(futures, batches):
+            wait = None if deadline is None else max(0.0, deadline - time.perf_counter())
+            try:
+                res = fut.result(timeout=wait)
+            except cf.TimeoutError:
+                raise _too_slow(max_seconds, done, total) from None
+            except BrokenProcessPool:
+                first, last = unit_id(*tile[0]), unit_id(*tile[-1])
+                raise GeometryError(None, f"a worker process died (killed, or out of memory) while building "
+                                          f"units {first}..{last} or others in progress; nothing was written") from None
+            done += len(res)
+            yield res
+        finished = True
+    finally:
+        if not finished:
+            for fut in futures:
+                fut.cancel()
+            for proc in list((getattr(ex, "_processes", None) or {}).values()):   # stop tiles in progress now
+                proc.terminate()
+        ex.shutdown(wait=True, cancel_futures=True)
+# --- end worker pool and time limit -----------------------------------------------------
+
+
 # --- verify before the swap (issue 4) -----------------------------------------------
 def _verify(tmp: Path, progress: bool) -> None:
     """``brickwork check`` on the finished temporary folder; writes ``check.json`` there."""
@@ -254,14 +360,21 @@ def _neighbours(model, row, col):
 
 
 def build(design, out_dir, workers: int | None = None, progress: bool = False,
-          skip: frozenset = frozenset(), verify: bool = False) -> BuildReport:
+          skip: frozenset = frozenset(), verify: bool = False,
+          max_seconds: float | None = None) -> BuildReport:
     """Build every unit of ``design`` into ``out_dir`` (see module docstring).
 
     ``skip`` names deliverables (``brickwork.deliverables.WRITERS``) not to write.
     ``verify``: run ``brickwork check`` on the temporary folder before the swap and
     keep its report as ``check.json``; a failed check raises CheckError (exit 1)
     and leaves an existing output untouched.
+    ``max_seconds`` (None: ``DEFAULT_MAX_SECONDS``; 0: no limit): a build that
+    :func:`estimate_seconds` says cannot finish in time is refused before anything is
+    written, and one that runs longer is stopped (LimitError, exit 2; with one worker
+    the time is checked between tiles of units).
     """
+    if max_seconds is None:
+        max_seconds = DEFAULT_MAX_SECONDS
     global _MODEL
     from .design import design_to_dict
     from .export.manifest import dumps_unit, write_manifest_streamed
@@ -284,6 +397,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
     notes += model.__dict__.get("_notes", [])
     g = model.grid
     cells = [(r, c) for r in range(g.rows) for c in range(g.columns)]
+    _refuse_too_long(len(cells), workers, verify, max_seconds)      # issue 4: limits
     tmp = _prepare(Path(out_dir))
     try:
         batches = [(str(tmp / "units"), tile) for tile in _tiles(g.rows, g.columns)]
@@ -298,15 +412,9 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         acc = _Totals(model, design)
         lines = tmp / ".units.jsonl"   # manifest entries, streamed to disk in placement order
         try:
-            if workers == 1:
-                results = map(_build_batch, batches)
-                pool = None
-            else:
-                ctx = mp.get_context("fork")
-                avail = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
-                cpus = tuple(avail) if len(avail) >= workers else ()
-                pool = ctx.Pool(workers, initializer=_pin_worker, initargs=(cpus,))
-                results = pool.imap(_build_batch, batches)
+            # --- worker pool (issue 4): a dead worker or the time limit stops the build ---
+            results = _results(batches, workers, start + max_seconds if max_seconds else None, max_seconds)
+            # --- end worker pool ---
             pending = {}
             with open(lines, "w", encoding="utf-8") as fh:
                 for res in results:
@@ -321,14 +429,10 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
                         bar.update(len(res))
             if pending or acc.written != len(cells):
                 raise RuntimeError("internal error: units missing from the build")
-            if pool is not None:
-                pool.close()
-                pool.join()
         finally:
+            results.close()             # stops the workers (issue 4)
             if bar is not None:
                 bar.close()
-            if workers > 1 and pool is not None:
-                pool.terminate()
             _MODEL = None
 
         def unit_texts():

@@ -31,6 +31,16 @@ def _number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be 0 (no limit) or a positive number of seconds, got {text}")
+    return value
+
+
 def _int(text: str) -> int:
     try:
         return int(text)
@@ -59,6 +69,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--max-units", type=_positive_int, metavar="N",
                    help="raise the limit on rows x columns")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--max-seconds", type=_seconds, metavar="S",
+                   help="longest build allowed (default 3600; 0: no limit); longer jobs are refused or stopped")
     p.add_argument("--no-verify", action="store_true",
                    help="do not run 'brickwork check' on the units before putting them in place")
     p.set_defaults(run=run)
@@ -79,10 +91,13 @@ def default_out_dir(design) -> Path:
     return Path("out") / slugify(design.name)
 
 
-def pipeline_build(design, out_dir: Path, workers, progress: bool, verify: bool = False):
+def pipeline_build(design, out_dir: Path, workers, progress: bool, verify: bool = False,
+                   max_seconds: float | None = None):
     """Call ``brickwork.pipeline.build`` (imported here, lazily; tests patch this or the module)."""
     pipeline = importlib.import_module("brickwork.pipeline")
     extra = {"verify": True} if verify else {}
+    if max_seconds is not None:
+        extra["max_seconds"] = max_seconds
     return pipeline.build(design, out_dir, workers=workers, progress=progress, **extra)
 
 
@@ -133,7 +148,8 @@ def run(args) -> int:
     out_dir = Path(args.output) if args.output else default_out_dir(design)
     progress = (not args.no_progress) and sys.stderr.isatty()
     verify = not getattr(args, "no_verify", False)
-    report = pipeline_build(design, out_dir, workers=args.workers, progress=progress, verify=verify)
+    report = pipeline_build(design, out_dir, workers=args.workers, progress=progress, verify=verify,
+                            max_seconds=getattr(args, "max_seconds", None))
     for line in summary(design, report):
         print(line)
     if verify:

@@ -164,7 +164,7 @@ def test_usage_errors(capsys):
 
 def test_geometry_and_output_errors(tmp_path, monkeypatch, capsys):
     def boom(exc):
-        def build(design, out_dir, workers=None, progress=False, verify=False):
+        def build(design, out_dir, workers=None, progress=False, **options):
             raise exc
         return build
 

@@ -208,15 +208,15 @@ def _refuse_too_long(units: int, workers, verify: bool, max_seconds) -> None:
         return
     est = estimate_seconds(units, workers, verify)
     if est > max_seconds:
-        raise LimitError("limits.max_seconds",
-                         f"{units} units would take at least {est:.0f} s on {max(1, workers or os.cpu_count() or 1)} "
+        raise LimitError("max_seconds",
+                         f"{units} units would take at least {est:.2g} s on {max(1, workers or os.cpu_count() or 1)} "
                          f"worker(s), more than the limit of {max_seconds:g} s; raise it with --max-seconds")
 
 
 def _too_slow(max_seconds, done: int, total: int):
     from .errors import LimitError
 
-    return LimitError("limits.max_seconds",
+    return LimitError("max_seconds",
                       f"the build ran longer than the limit of {max_seconds:g} s ({done} of {total} units "
                       "built) and was stopped; nothing was written; raise the limit with --max-seconds")
 
@@ -330,6 +330,11 @@ def _prepare(out_dir: Path) -> Path:
     out_dir = Path(out_dir).absolute()
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputError(f"output path {out_dir} is a file, not a folder; choose another -o")
+    for parent in out_dir.parents:      # issue 4: name the file that is in the way
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"cannot write the output folder {out_dir}: {parent} is a file, not a folder")
+            break
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
         _clean_stale(out_dir)

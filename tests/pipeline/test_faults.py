@@ -169,11 +169,11 @@ def test_estimate_refuses_an_obviously_long_job(tmp_path, previous, capsys):
     out, before = previous
     with pytest.raises(LimitError) as info:
         build(load_design(WALL, {"rows": 8, "columns": 8}), out, workers=2, max_seconds=0.01)
-    assert info.value.key == "limits.max_seconds" and "--max-seconds" in info.value.message
+    assert info.value.key == "max_seconds" and "--max-seconds" in info.value.message
     assert _files(out) == before and _temporaries(tmp_path) == []
     code = main(["build", str(WALL), "-o", str(out), "--max-seconds", "0.01", "--no-progress"])
     err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1 and "limits.max_seconds" in err
+    assert code == 2 and err.count("\n") == 1 and "max_seconds" in err
     assert _files(out) == before
 
 

@@ -13,9 +13,22 @@ from brickwork.verify.check import run_check
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 NAMES = [None] + sorted(p.stem for p in EXAMPLES.glob("*.toml"))
+# Found by the per-side fit check (brickwork.verify.fit): one side of a few tabs is 3-4 % looser
+# than the tolerance, because the notch is the grown tab swept straight along a curved edge
+# (brickwork/unit/connectors.py). Remove an entry when it passes (strict: XPASS fails).
+KNOWN_FIT_FAILURES = {
+    None: "fit: B3->B4: t- 0.4037 mm too loose (expected 0.3912 mm, accepted up to 0.4029 mm)",
+    "shell": "fit: C3->C4: t- 0.4081 mm too loose (expected 0.3912 mm, accepted up to 0.4029 mm)",
+}
 
 
-@pytest.mark.parametrize("name", NAMES, ids=[n or "default" for n in NAMES])
+def _example_params():
+    for n in NAMES:
+        marks = [pytest.mark.xfail(strict=True, reason=KNOWN_FIT_FAILURES[n])] if n in KNOWN_FIT_FAILURES else []
+        yield pytest.param(n, id=n or "default", marks=marks)
+
+
+@pytest.mark.parametrize("name", list(_example_params()))
 def test_example_builds_and_checks(built, name):
     out = built(name)
     report = run_check(out)

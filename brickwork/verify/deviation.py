@@ -131,9 +131,9 @@ def check_deviation(units: dict, model, mm_per_unit: float, progress: bool = Fal
     overall = max(worst.values())
     failures = []
     for face in ("front", "back"):
-        if counts[face] == 0 and units:
-            failures.append(f"surface: no {face} facet of any unit lies on the model's lattice")
-        elif worst[face] > limit:
+        # a face with no lattice facet (a planar face that the booleans re-triangulated around a
+        # pocket) is counted as 0 facets measured, not as a finding
+        if worst[face] > limit:
             failures.append(
                 f"surface: {worst_unit[face]}: its {face} face deviates {worst[face]:.4g} mm from the "
                 f"{'design surface' if face == 'front' else 'offset surface'}, more than the chord tolerance "

@@ -128,17 +128,6 @@ def segment_distances(p1, q1, p2, q2) -> np.ndarray:
     return np.sqrt(np.einsum("...i,...i->...", gap, gap))
 
 
-def _edges(tris: np.ndarray) -> np.ndarray:
-    """Edges (k, 2, 3) of triangles (m, 3, 3), each once (shared edges are not repeated)."""
-    e = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    a, b = e[:, 0], e[:, 1]
-    # endpoints in lexicographic order, so both directions of an edge give one row
-    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & ((a[:, 1] > b[:, 1]) | ((a[:, 1] == b[:, 1]) & (a[:, 2] > b[:, 2]))))
-    lo = np.where(swap[:, None], b, a)
-    hi = np.where(swap[:, None], a, b)
-    return np.unique(np.concatenate([lo, hi], axis=1), axis=0).reshape(-1, 2, 3)
-
-
 def min_edge_distance(e1: np.ndarray, e2: np.ndarray) -> float:
     """Least distance between any edge of ``e1`` (n, 2, 3) and any of ``e2`` (m, 2, 3); inf if empty."""
     if len(e1) == 0 or len(e2) == 0:
@@ -190,11 +179,12 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
     the sides that have triangles.
     """
     pts, fa, fb, ft = frames
+    tab_F = np.asarray(tab_F, dtype=np.int64)
     tri = tab_V[tab_F]
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     area2 = np.linalg.norm(n, axis=1)
     keep = area2 > 0
-    tri, n = tri[keep], n[keep] / area2[keep, None]
+    tab_F, tri, n = tab_F[keep], tri[keep], n[keep] / area2[keep, None]
     if len(tri) == 0:
         return {}
     cen = tri.mean(axis=1)
@@ -206,27 +196,85 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
     label = np.where(axis == 0, np.where(positive, 1, 0),
                      np.where(axis == 1, np.where(positive, 2, -1), np.where(positive, 4, 3)))
 
-    lo = tab_V.min(0) - search
-    hi = tab_V.max(0) + search
+    rec_F = np.asarray(rec_F, dtype=np.int64)
     rtri = rec_V[rec_F]
-    near = np.all(rtri.max(1) >= lo, axis=1) & np.all(rtri.min(1) <= hi, axis=1)
-    rtri = rtri[near]
+    near = np.all(rtri.max(1) >= tab_V.min(0) - search, axis=1) & np.all(rtri.min(1) <= tab_V.max(0) + search, axis=1)
+    rec_F, rtri = rec_F[near], rtri[near]
     rn = _unit(np.cross(rtri[:, 1] - rtri[:, 0], rtri[:, 2] - rtri[:, 0]))
+
+    # side membership (5 columns) of the tab's triangles, and the receiver's triangles facing each side
+    mine = np.stack([label == s for s in range(len(SIDES))], axis=1)               # (m, 5)
+    normals = np.stack([_unit(n[mine[:, s]].sum(0)) if mine[:, s].any() else np.zeros(3)
+                        for s in range(len(SIDES))])                                 # (5, 3)
+    facing = (rn @ normals.T) < -FACING_COS                                           # (r, 5)
+    # one distance matrix per pair kind, for all sides at once, then a masked minimum per side
+    tv, tv_in = _members(tab_F, mine, len(tab_V))
+    rv, rv_in = _members(rec_F, facing, len(rec_V))
+    te, te_in = _edge_members(tab_F, mine, len(tab_V))
+    re, re_in = _edge_members(rec_F, facing, len(rec_V))
+    d_vt = _distances(tab_V[tv], rtri)                        # tab vertices -> receiver triangles
+    d_tv = _distances(rec_V[rv], tri)                         # receiver vertices -> tab triangles
+    d_ee = _edge_distances(tab_V[te], rec_V[re])              # tab edges <-> receiver edges
 
     out = {}
     for s, name in enumerate(SIDES):
-        mine = label == s
-        if not mine.any():
+        if not mine[:, s].any():
             continue
-        normal = _unit(n[mine].sum(0))
-        facing = rtri[(rn @ normal) < -FACING_COS]
-        side_tris = tri[mine]
-        side_pts = np.unique(side_tris.reshape(-1, 3), axis=0)
-        d = min(min_distance(side_pts, facing), min_distance(np.unique(facing.reshape(-1, 3), axis=0), side_tris),
-                min_edge_distance(_edges(side_tris), _edges(facing)))
-        entry = bool(sweep is not None and float(np.dot(sweep, normal)) > ENTRY_COS)
+        d = min(_masked_min(d_vt, tv_in[:, s], facing[:, s]), _masked_min(d_tv, rv_in[:, s], mine[:, s]),
+                _masked_min(d_ee, te_in[:, s], re_in[:, s]))
+        entry = bool(sweep is not None and float(np.dot(sweep, normals[s])) > ENTRY_COS)
         out[name] = (d if d <= search else None, entry)
     return out
+
+
+def _members(F, tri_in, n_vertices):
+    """Vertices used by F and which of the columns of ``tri_in`` (a triangle of theirs is in) they are in."""
+    idx, inv = np.unique(F.ravel(), return_inverse=True)
+    member = np.zeros((len(idx), tri_in.shape[1]), dtype=bool)
+    np.logical_or.at(member, inv, np.repeat(tri_in, 3, axis=0))
+    return idx, member
+
+
+def _edge_members(F, tri_in, n_vertices):
+    """Edges (k, 2) vertex indices of F, each once, and their column membership (any adjacent triangle)."""
+    e = np.sort(np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
+    key, inv = np.unique(e[:, 0] * np.int64(max(n_vertices, 1)) + e[:, 1], return_inverse=True)
+    member = np.zeros((len(key), tri_in.shape[1]), dtype=bool)
+    np.logical_or.at(member, inv, np.repeat(tri_in, 3, axis=0))
+    n = np.int64(max(n_vertices, 1))
+    return np.stack([key // n, key % n], axis=1), member
+
+
+def _distances(points, tris):
+    """(n, m) distances from points (n, 3) to triangles (m, 3, 3)."""
+    if len(points) == 0 or len(tris) == 0:
+        return np.full((len(points), len(tris)), np.inf)
+    out = np.empty((len(points), len(tris)))
+    step = max(1, _CHUNK // len(tris))
+    a, b, c = tris[None, :, 0], tris[None, :, 1], tris[None, :, 2]
+    for i in range(0, len(points), step):
+        p = points[i:i + step, None, :]
+        q = closest_points(p, a, b, c)
+        out[i:i + step] = np.sqrt(np.einsum("...i,...i->...", q - p, q - p))
+    return out
+
+
+def _edge_distances(e1, e2):
+    """(n, m) distances between the segments e1 (n, 2, 3) and e2 (m, 2, 3)."""
+    if len(e1) == 0 or len(e2) == 0:
+        return np.full((len(e1), len(e2)), np.inf)
+    out = np.empty((len(e1), len(e2)))
+    step = max(1, _CHUNK // len(e2))
+    for i in range(0, len(e1), step):
+        out[i:i + step] = segment_distances(e1[i:i + step, None, 0], e1[i:i + step, None, 1],
+                                            e2[None, :, 0], e2[None, :, 1])
+    return out
+
+
+def _masked_min(d, rows, cols) -> float:
+    if not rows.any() or not cols.any():
+        return float("inf")
+    return float(d[np.ix_(rows, cols)].min())
 
 
 def sweep_direction(a_info: dict, b_info: dict):

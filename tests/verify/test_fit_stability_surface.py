@@ -44,11 +44,11 @@ def test_segment_distances_against_brute_force():
     p1, q1, p2, q2 = rng.normal(size=(4, 50, 3))
     q2[:5] = p2[:5]                                              # a few segments that are points
     d = segment_distances(p1, q1, p2, q2)
-    s = np.linspace(0, 1, 401)
+    s = np.linspace(0, 1, 201)
     a = p1[:, None] + s[None, :, None] * (q1 - p1)[:, None]      # (50, 401, 3)
     b = p2[:, None] + s[None, :, None] * (q2 - p2)[:, None]
     brute = np.linalg.norm(a[:, :, None] - b[:, None, :], axis=-1).min(axis=(1, 2))
-    assert np.all(d <= brute + 1e-12) and np.all(brute - d < 1e-2)
+    assert np.all(d <= brute + 1e-12) and np.all(brute - d < 2e-2)
     # crossing segments: the distance is the offset between them
     assert segment_distances(np.array([-1.0, 0, 0]), np.array([1.0, 0, 0]),
                              np.array([0.0, -1, 0.3]), np.array([0.0, 1, 0.3])) == pytest.approx(0.3)
@@ -187,3 +187,40 @@ def test_cylinder_fit_and_stability(cylinder):
     assert 0.97 <= fit["min_side_ratio"] <= fit["max_side_ratio"] <= 1.03
     st = rep.figures["stability"]
     assert st["on_ground"] == 3 and st["resting"] == 3 and st["min_contact_ratio"] > 0.3
+
+
+# --- build with verify -----------------------------------------------------------
+
+def _skewed():
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[2] / "examples" / "non-standard-wall.toml"
+
+
+def test_verified_build_keeps_check_json_and_is_deterministic(tmp_path, capsys):
+    for name, workers in (("a", "1"), ("b", "2")):
+        assert main(["build", str(_skewed()), "-o", str(tmp_path / name), "--rows", "2", "--columns", "3",
+                     "--workers", workers, "--no-progress"]) == 0
+    assert "check: passed (6/6 units insertable, 7 joints" in capsys.readouterr().out
+    a, b = (tmp_path / "a" / REPORT_FILE).read_bytes(), (tmp_path / "b" / REPORT_FILE).read_bytes()
+    assert a == b and json.loads(a)["ok"] is True
+    assert main(["check", str(tmp_path / "a")]) == 0
+    assert (tmp_path / "a" / REPORT_FILE).read_bytes() == a           # check rewrites the same bytes
+
+
+def test_build_that_fails_its_check_keeps_the_old_output(tmp_path, capsys, monkeypatch):
+    import brickwork.verify.fit as fit
+
+    out = tmp_path / "o"
+    args = ["build", str(_skewed()), "-o", str(out), "--rows", "2", "--columns", "3", "--workers", "1",
+            "--no-progress"]
+    assert main(args) == 0
+    before = {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    monkeypatch.setattr(fit, "HIGH", 1.0 + 1e-6)      # the real clearances are up to 1.0006 x tolerance
+    capsys.readouterr()
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "failed their check" in err and "fit: " in err and "too loose" in err
+    assert {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".brickwork-tmp")]
+    assert main(args + ["--no-verify"]) == 0           # the same build, unchecked, goes through

@@ -67,13 +67,44 @@ def _topology(A: int, B: int, C: int):
     return f, tg, used
 
 
-def block_mesh(x: np.ndarray):
+def _fold(v: np.ndarray, f: np.ndarray, outward: bool) -> np.ndarray:
+    """Re-split every quad along the diagonal that folds it out of (or into) the block.
+
+    ``f`` lists each quad as two consecutive triangles sharing a diagonal
+    (as :func:`_grid_tris` emits them), outward-oriented. A quad whose fourth
+    vertex lies inside the plane of the first triangle folds outward (convex)
+    along the diagonal; otherwise the other diagonal is. Planar quads keep
+    their diagonal.
+    """
+    f = f.copy()
+    t1, t2 = f[0::2], f[1::2]
+    k = np.arange(len(t1))[:, None]
+    # rotate each triangle so that the corner it does not share with its partner comes first
+    r1 = t1[k, (np.argmin((t1[:, :, None] == t2[:, None, :]).any(2), axis=1)[:, None] + [0, 1, 2]) % 3]
+    r2 = t2[k, (np.argmin((t2[:, :, None] == t1[:, None, :]).any(2), axis=1)[:, None] + [0, 1, 2]) % 3]
+    # r1 = (o1, sa, sb), r2 = (o2, sb, sa): the quad is p0 p1 p2 p3 = sa o2 sb o1
+    p0, p1, p2, p3 = r1[:, 1], r2[:, 0], r1[:, 2], r1[:, 0]
+    n = np.cross(v[p1] - v[p0], v[p2] - v[p0])
+    h = np.einsum("ij,ij->i", v[p3] - v[p0], n)
+    swap = (h > 0) if outward else (h < 0)   # p3 above triangle 1: p0-p2 folds inward
+    q = np.stack([p0, p1, p2, p3], axis=1)[swap]
+    f[0::2][swap] = np.stack([q[:, 1], q[:, 2], q[:, 3]], axis=1)
+    f[1::2][swap] = np.stack([q[:, 1], q[:, 3], q[:, 0]], axis=1)
+    return f
+
+
+def block_mesh(x: np.ndarray, fold: str | None = None):
     """Boundary mesh of a structured block.
 
     Parameters
     ----------
     x : (A, B, C, 3) float
         Lattice points.
+    fold : None, "out" or "in"
+        None: the fixed diagonals above (shared faces match between blocks).
+        "out" / "in": every quad split along the diagonal that folds it out
+        of / into the block, so the faceted block contains / lies inside the
+        bilinear patches through its points (for clearances on twisted faces).
 
     Returns
     -------
@@ -90,4 +121,6 @@ def block_mesh(x: np.ndarray):
     v = np.ascontiguousarray(flat if used is None else flat[used], dtype=np.float64)
     if signed_volume(v, f) < 0:
         f = f[:, ::-1]
+    if fold is not None:
+        f = _fold(v, f, fold == "out")
     return v, np.ascontiguousarray(f), tg

@@ -17,11 +17,12 @@ from ..lengths import factor
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
 from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, signed_volume
-from .connectors import insertion_direction, joint, notch_pieces, protrusion, tab_root
+from .connectors import insertion_direction, joint, notch_lattice, notch_pieces, protrusion, tab_root
 from .label import fit_label
 from .void import pocket_lattice, pocket_region
 
 
+TAB_FOLD = "in"    # tabs fold into themselves on twisted faces, notches out (see block_mesh)
 _NOTCH_SIMPLIFY = 2.5e-3  # x tolerance
 _LABEL_EDGE_MM = 1.0       # shortest edge the label is refined to before warping
 _BODY_FACE = 1 << 30  # manifold keeps face ids as 32-bit integers
@@ -218,7 +219,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         if nb is None or nb == me:
             continue
         j = joint(model, side, row, col)
-        tv, tf, _ = block_mesh(j.tab)
+        tv, tf, _ = block_mesh(j.tab, fold=TAB_FOLD)
         adds.append(_manifold(tv, tf, name, f"{side} tab"))
         tabs.append((side, unit_id(*nb)))
         # the part of the tab beyond the interface (between the root and end levels)
@@ -228,34 +229,36 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     received = []   # tabs of the neighbours that this unit's notches receive
     has = {"left": False, "right": bool(any(s == "right" for s, _ in tabs)),
            "bottom": False, "top": bool(any(s == "top" for s, _ in tabs))}
-    left = model.neighbour(row, col, "left")
-    if left is not None and left != me:
-        j = joint(model, "right", *left)
-        cuts += notch_pieces(j, reach, extra)
+    pieces = []     # convex pieces of lengthwise sweeps, to be joined
+    for side, nb_side, flag in (("right", "left", "left"), ("top", "below", "bottom")):
+        nb = model.neighbour(row, col, nb_side)
+        if nb is None or nb == me:
+            continue
+        j = joint(model, side, *nb)
+        lat = notch_lattice(j, extra) if j.planes is not None else None
+        if lat is not None:
+            cuts.append(_manifold(*block_mesh(lat, fold="out")[:2], name, f"notch of {side} tab"))
+        else:
+            pieces += notch_pieces(j, reach, extra)
         received.append(j)
-        has["left"] = True
-    below = model.neighbour(row, col, "below")
-    if below is not None:
-        j = joint(model, "top", *below)
-        cuts += notch_pieces(j, reach, extra)
-        received.append(j)
-        has["bottom"] = True
+        has[flag] = True
 
     # One CSG tree, evaluated once: (body + tabs) - (notches + pocket + label).
     # Removed volumes of the pocket and the label come from their own shapes,
     # the notches' from the balance.
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
     subs = []
-    if cuts and merge and len(cuts) > 1:
+    subs += cuts
+    if pieces and merge and len(pieces) > 1:
         # Merge the notch pieces first and drop the hair-thin edges where nearly
         # coplanar pieces cross (moving the notch surface by < 1e-3 mm, 0.3 % of
         # a 0.39 mm tolerance); left in, they end up as vertices a float32 STL
         # cannot keep apart. (The cheaper first attempt cuts the pieces directly;
         # the checks below send a unit that needs this here.)
-        notch = _check(Manifold.batch_boolean(cuts, OpType.Add), name, "joining the notch pieces")
+        notch = _check(Manifold.batch_boolean(pieces, OpType.Add), name, "joining the notch pieces")
         subs.append(notch.simplify(_NOTCH_SIMPLIFY * d.connectors.tolerance))
     else:
-        subs += cuts
+        subs += pieces
     pk = pocket_region(model, row, col, has, d.unit.void)
     void_volume = 0.0
     if d.unit.void:
@@ -280,7 +283,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     # Verified, not trusted: every received tab must be clear of this unit
     # (a boolean of nearly coplanar pieces can silently lose volume).
     for j in received:
-        tv, tf, _ = block_mesh(j.tab)
+        tv, tf, _ = block_mesh(j.tab, fold=TAB_FOLD)
         if (solid ^ _manifold(tv, tf, name, "received tab")).volume() > 1e-9 * vol_final:
             raise _Pinched("a neighbour's tab would collide with the unit (its notch came out short)")
     parts = solid.decompose()

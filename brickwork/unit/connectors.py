@@ -179,6 +179,8 @@ class Joint:
     sweep: np.ndarray         # unit vector: direction of the notch sweep
     sweep_length: float
     tolerance: float          # mm
+    planes: np.ndarray | None = None   # (A, 3) unit normals of section planes that contain the
+                                       # sweep, or None (sections at constant edge parameter)
 
 
 def _axes(side):
@@ -197,7 +199,7 @@ def _sections_needed(points, span_len, target):
     return int(np.clip(np.ceil(need), 1, MAX_SECTIONS))
 
 
-def _grown(tab, tol):
+def _grown(tab, tol, planes=None):
     """The tab lattice grown by ``tol`` mm on every face but the root.
 
     Each vertex is moved in 3D so that it lies ``tol`` from the plane of every
@@ -206,7 +208,9 @@ def _grown(tab, tol):
     end across the interface and nearly planar between sections, so the grown
     faces are parallel to the tab's and the gap is ``tol`` everywhere, also
     where the surface curves across the edge (offsetting in parameters would
-    not keep the root-to-end chords parallel).
+    not keep the root-to-end chords parallel). With ``planes`` (the section
+    planes of a planar joint, see :func:`joint`), vertices of the inner
+    sections move within their section's plane, so the grown sections stay planar.
     """
     ea = np.gradient(tab, axis=0)                       # along the edge
     eb = np.broadcast_to(tab[:, 1:2] - tab[:, 0:1], tab.shape)   # root -> end
@@ -222,16 +226,85 @@ def _grown(tab, tol):
     nt_ = normal(ea, eb, et)   # outward at t1 (minus at t0)
     A = tab.shape[0]
     sa = np.zeros(A); sa[0], sa[-1] = -1.0, 1.0
-    rows_a = np.where((sa != 0)[:, None, None, None], na_ * sa[:, None, None, None],
-                      ea / np.linalg.norm(ea, axis=-1, keepdims=True))
+    inner = ea / np.linalg.norm(ea, axis=-1, keepdims=True) if planes is None else \
+        np.broadcast_to(planes[:, None, None, :], tab.shape)
+    rows_a = np.where((sa != 0)[:, None, None, None], na_ * sa[:, None, None, None], inner)
     rhs_a = np.broadcast_to(np.where(sa != 0, tol, 0.0)[:, None, None], tab.shape[:3])
     rows_b = nb_
     rhs_b = np.broadcast_to(np.array([0.0, tol])[None, :, None], tab.shape[:3])
     rows_t = nt_ * np.array([-1.0, 1.0])[None, None, :, None]
     rhs_t = np.full(tab.shape[:3], tol)
     M = np.stack([rows_a, rows_b, rows_t], axis=-2)          # (..., 3, 3)
-    rhs = np.stack([rhs_a, rhs_b, rhs_t], axis=-1)[..., None]
+    rhs = np.stack([rhs_a, rhs_b, rhs_t], axis=-1)[..., None].copy()
+    # On twisted faces the triangles around a vertex tilt away from the mean
+    # plane used above (by 10 degrees and more on strongly twisted walls), and
+    # a corner vertex's offset, which runs partly along the face, then comes
+    # closer than tol to some of them. Raise each face's offset until the
+    # vertex clears the plane of every triangle the tab's faces can have at
+    # that corner (either diagonal of each quad) by tol.
+    # (Planar joints only: the convex hulls of the lengthwise sweep already
+    # take the outer diagonal of every quad.)
+    cands = _face_candidates(tab, M) if planes is not None else ()
+    for _ in range(3 if planes is not None else 0):
+        delta = np.linalg.solve(M, rhs)[..., 0]
+        grew = False
+        for k, (normals, mask) in enumerate(cands):
+            dots = np.einsum("...ki,...i->...k", normals, delta)
+            least = np.nanmin(np.where(np.isnan(dots), np.inf, dots), axis=-1)
+            short = np.where(mask & np.isfinite(least), tol - least, 0.0)
+            if short.max() > 1e-6 * tol:
+                rhs[..., k, 0] += np.maximum(short, 0.0)
+                grew = True
+        if not grew:
+            break
     return tab + np.linalg.solve(M, rhs)[..., 0]
+
+
+def _corner_normals(F: np.ndarray) -> np.ndarray:
+    """(P, Q, 12, 3) unit normals of every triangle a structured face (P, Q, 3) can
+    have at each of its points: for each of the up-to-four quads around the
+    point, the planes through the point of (edge 1, edge 2), (edge 1,
+    diagonal), (diagonal, edge 2). NaN where a quad does not exist. Not oriented."""
+    P, Q, _ = F.shape
+    G = np.full((P + 2, Q + 2, 3), np.nan)
+    G[1:-1, 1:-1] = F
+    out = []
+    for sp in (-1, 1):
+        for sq in (-1, 1):
+            e1 = G[1 + sp:P + 1 + sp, 1:-1] - F
+            e2 = G[1:-1, 1 + sq:Q + 1 + sq] - F
+            dg = G[1 + sp:P + 1 + sp, 1 + sq:Q + 1 + sq] - F
+            for x, y in ((e1, e2), (e1, dg), (dg, e2)):
+                n = np.cross(x, y)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+                out.append(n)
+    return np.stack(out, axis=2)
+
+
+def _face_candidates(tab: np.ndarray, M: np.ndarray):
+    """Per row k of :func:`_grown`'s system ``M`` (a, b, t): the normals of the
+    triangles of that face around each vertex, (A, 2, 2, 12, 3), oriented like
+    the row's mean outward normal ``M[..., k, :]``, and a mask of the vertices
+    where that face is grown (a: first and last section; b: the end; t: all)."""
+    A = tab.shape[0]
+    nan = np.full(tab.shape[:3] + (12, 3), np.nan)
+    ca = nan.copy()
+    for i in (0, A - 1):
+        ca[i] = _corner_normals(tab[i])
+    cb = nan.copy()
+    cb[:, 1] = _corner_normals(tab[:, 1])
+    ct = nan.copy()
+    for k in (0, 1):
+        ct[:, :, k] = _corner_normals(tab[:, :, k])
+    masks = [np.zeros(tab.shape[:3], bool), np.zeros(tab.shape[:3], bool), np.ones(tab.shape[:3], bool)]
+    masks[0][[0, -1]] = True
+    masks[1][:, 1] = True
+    out = []
+    for k, c in enumerate((ca, cb, ct)):
+        sgn = np.sign(np.einsum("...ki,...i->...k", c, M[..., k, :]))
+        out.append((c * sgn[..., None], masks[k]))
+    return out
 
 
 def joint(model, side: str, row: int, col: int) -> Joint:
@@ -292,41 +365,137 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     u, v = uv(Aa, bl)
     tab = shell.points(u, v, Tb)  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
-    notch = _grown(tab, tol)
-
     # sweep direction
     if placed_before(model, owner, receiver):
         sweep = insertion_direction(model, *receiver)
     else:
         sweep = -insertion_direction(model, *owner)
+    planes = _section_planes(tab, sweep)
+    if planes is not None:
+        tab = _onto_planes(tab, planes)
+    notch = _grown(tab, tol, planes)
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
-    j = Joint(side, owner, receiver, tab, notch, sweep, length, tol)
+    j = Joint(side, owner, receiver, tab, notch, sweep, length, tol, planes)
     cache[key] = j
     return j
 
 
-def notch_pieces(j: Joint, reach: float = 0.02, extra: float = 0.0):
-    """Convex pieces whose union is the swept notch.
+# a planar sweep needs the insertion path well across the edge: |cos| of the
+# angle between the sweep and the edge tangent at most this, at every section
+_PLANAR_MAX_COS = 0.7
 
-    Each piece reaches ``reach`` (a fraction of a section step) into the next
-    one, so neighbouring pieces overlap instead of merely sharing a face.
-    ``extra`` grows the notch by that fraction of the tolerance more (used to
-    step off an exact coincidence with the unit's facets).
+
+def _section_planes(tab, sweep):
+    """Normals of section planes containing ``sweep``, one per section, or None.
+
+    Section i's plane passes through the centre of the section and contains
+    the sweep direction and the section's thickness direction; its normal is
+    oriented along the edge. When the sweep runs too close to the edge (a tab
+    sliding in lengthwise), there are no such planes across the tab: None.
+    """
+    edge = np.gradient(tab.mean(axis=(1, 2)), axis=0)             # (A, 3)
+    edge /= np.linalg.norm(edge, axis=1, keepdims=True)
+    if np.abs(edge @ sweep).max() > _PLANAR_MAX_COS:
+        return None
+    thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)             # (A, 3)
+    m = np.cross(sweep, thick)
+    m /= np.linalg.norm(m, axis=1, keepdims=True)
+    m *= np.sign(np.einsum("ij,ij->i", m, edge))[:, None]
+    if np.einsum("ij,ij->i", m, edge).min() < 0.5:
+        return None
+    return m
+
+
+def _onto_planes(tab, planes):
+    """Move every tab vertex along the edge onto its section's plane.
+
+    The step is along the lattice's edge direction (so the vertex stays on
+    the tab's faces to first order), then the vertex is snapped exactly onto
+    the plane; the departure from the curved faces is of second order in the
+    step, far below the chord tolerance for the small tilts involved.
+    """
+    centre = tab.mean(axis=(1, 2))                                 # (A, 3)
+    along = np.gradient(tab, axis=0)                               # (A, 2, 2, 3)
+    m = planes[:, None, None, :]
+    off = np.einsum("...i,...i->...", tab - centre[:, None, None, :], m)
+    step = off / np.einsum("...i,...i->...", along, m)
+    moved = tab - step[..., None] * along
+    off = np.einsum("...i,...i->...", moved - centre[:, None, None, :], m)
+    return moved - off[..., None] * m
+
+
+def notch_lattice(j: Joint, extra: float = 0.0) -> np.ndarray | None:
+    """(A, 3, 2, 3) block lattice of the swept notch of a planar joint.
+
+    In each section plane (which contains the sweep ``d``) the grown tab's
+    section is a convex quad R0 E0 E1 R1 (root/end x t0/t1) and its sweep
+    along ``d`` is the quad plus the strip it leaves behind: the hexagon
+    F0 R0' E0 E1 R1' F1, where R' is the root vertex, or, where the root lies
+    inside the strip, the point beside it on the line from the end vertex
+    along ``d``, and F = R' + L d is far outside the unit. As a lattice with
+    levels (far, R', end) x (t0, t1) its block is the exact sweep of the
+    faceted grown tab, one solid with no boolean needed.
+    """
+    d = j.sweep
+    g = j.notch if extra == 0 else _grown(j.tab, j.tolerance * (1.0 + extra), j.planes)
+    end, root = g[:, 1], g[:, 0]                                   # (A, 2, 3) over (t0, t1)
+    q = np.cross(j.planes, d)                                      # in-plane, across d
+    q *= np.sign(np.einsum("ij,ij->i", q, end[:, 1] - end[:, 0]))[:, None]
+    qe = np.einsum("ati,ai->at", end, q)
+    qr = np.einsum("ati,ai->at", root, q)
+    outside = np.stack([qr[:, 0] < qe[:, 0], qr[:, 1] > qe[:, 1]], axis=1)   # root extends the strip
+    lam = np.einsum("ati,i->at", root - end, d)
+    if lam.min() <= 0.0:
+        return None       # the sweep does not leave through the root side: no planar notch
+    beside = end + lam[..., None] * d
+    mid = np.where(outside[..., None], root, beside)
+    far = mid + j.sweep_length * d
+    return np.stack([far, mid, end], axis=1)
+
+
+def _offset_hull(points: np.ndarray, tol: float) -> np.ndarray:
+    """Vertices of the convex hull of ``points`` with every face moved ``tol`` outwards."""
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    hull = ConvexHull(points)
+    eq = hull.equations.copy()          # n . x + c <= 0 inside, |n| = 1
+    eq[:, 3] -= tol
+    inside = points[hull.vertices].mean(axis=0)
+    return HalfspaceIntersection(eq, inside).intersections
+
+
+def notch_pieces(j: Joint, reach: float = 0.0, extra: float = 0.0):
+    """Convex pieces whose union is the notch of a lengthwise sweep.
+
+    Piece i is the convex hull of the tab's sections i and i + 1 and of their
+    translates along the sweep (the exact sweep of that slab of the faceted
+    tab, which is convex to within the section sag), with every face moved
+    out by the tolerance. Offsetting the swept hull's faces, rather than
+    sweeping a tab grown at its corners, keeps each channel wall exactly the
+    tolerance from the tab's extreme points: a corner grown along two faces
+    sits further out than the tolerance across the edge where the tab curves
+    or the sweep tilts, and sweeping it along the notch would leave the wall
+    too far from the tab everywhere. Grown by the tolerance along the edge as
+    well, neighbouring pieces overlap (instead of merely sharing a face);
+    ``reach`` (a fraction of a section step, for retries) stretches each
+    piece into the next one further, at the cost of a chord that passes that
+    fraction of the sag inside the section between them. ``extra`` grows the
+    notch by that fraction of the tolerance more (used to step off an exact
+    coincidence with the unit's facets).
     """
     from manifold3d import Manifold
 
     shift = j.sweep * j.sweep_length
-    sec = j.notch if extra == 0 else _grown(j.tab, j.tolerance * (1.0 + extra))
+    tol = j.tolerance * (1.0 + extra)
+    sec = j.tab
     pieces = []
     n = sec.shape[0]
     for i in range(n - 1):
         hi = sec[i + 1]
-        if i + 2 < n:
-            # reach 2 % into the next piece: pieces that merely share a (twisted)
-            # face leave pinched edges and zero-volume sheets in the difference
+        if i + 2 < n and reach:
             hi = hi + reach * (sec[i + 2] - sec[i + 1])
         pts = np.concatenate([sec[i].reshape(-1, 3), hi.reshape(-1, 3)])
-        pieces.append(Manifold.hull_points(np.concatenate([pts, pts + shift])))
+        pieces.append(Manifold.hull_points(_offset_hull(np.concatenate([pts, pts + shift]), tol)))
     return pieces

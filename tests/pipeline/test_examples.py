@@ -13,13 +13,10 @@ from brickwork.verify.check import run_check
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 NAMES = [None] + sorted(p.stem for p in EXAMPLES.glob("*.toml"))
-# Found by the per-side fit check (brickwork.verify.fit): one side of a few tabs is 3-4 % looser
-# than the tolerance, because the notch is the grown tab swept straight along a curved edge
-# (brickwork/unit/connectors.py). Remove an entry when it passes (strict: XPASS fails).
-KNOWN_FIT_FAILURES = {
-    None: "fit: B3->B4: t- 0.4037 mm too loose (expected 0.3912 mm, accepted up to 0.4029 mm)",
-    "shell": "fit: C3->C4: t- 0.4081 mm too loose (expected 0.3912 mm, accepted up to 0.4029 mm)",
-}
+# name -> reason, for examples known to fail (strict: an XPASS fails); none now. The per-side
+# fit check once found the default and shell examples 3-4 % loose on one tab side (fixed in
+# brickwork/unit/connectors.py: _swept_sections).
+KNOWN_FIT_FAILURES: dict = {}
 
 
 def _example_params():

@@ -16,10 +16,7 @@ from property_designs import build_and_check
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
-KNOWN_FAILURES: dict[str, str] = {
-    "fit-loose-t-side-surface-quadric-01.toml":
-        "fit: A3->A4: t- 0.2949 mm too loose (expected 0.282 mm): notch swept straight along a curved edge",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 def _cases():

@@ -62,12 +62,19 @@ def _distance_to_mesh(points, tris):
     return np.where(inside, np.abs(h), edge).min(axis=1)
 
 
-def test_notch_pieces_contain_the_grown_tab(model):
-    j = joint(model, "right", 0, 0)
-    notch = Manifold.batch_boolean(notch_pieces(j), __import__("manifold3d").OpType.Add)
-    grown = _manifold(*block_mesh(j.notch)[:2])
-    # pieces reach 2 % past a section, so chords miss at most 2 % of the sag between sections
-    assert (grown - notch).volume() <= 1e-4 * grown.volume()
+def test_notch_pieces_clear_the_tab_by_exactly_the_tolerance(model):
+    """The swept notch (lengthwise joints) keeps the tab exactly ``tolerance`` from its walls."""
+    from manifold3d import OpType
+
+    for side, r, c in (("right", 0, 0), ("top", 0, 0)):
+        j = joint(model, side, r, c)
+        notch = Manifold.batch_boolean(notch_pieces(j), OpType.Add)
+        tab = _manifold(*block_mesh(j.tab)[:2])
+        assert (tab - notch).volume() <= 1e-9 * tab.volume()          # the tab lies inside
+        lo, hi = np.asarray(notch.bounding_box()).reshape(2, 3)
+        walls = Manifold.cube(hi - lo + 10.0).translate(lo - 5.0) - notch
+        gap = tab.min_gap(walls, 3 * j.tolerance)
+        assert 0.999 * j.tolerance <= gap <= 1.001 * j.tolerance, (side, gap / j.tolerance)
 
 
 def test_insertion_never_moves_into_a_placed_neighbour(model):

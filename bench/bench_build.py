@@ -175,9 +175,13 @@ class PssSampler(threading.Thread):
 
 def child(units: int, workers: int) -> dict:
     sys.path.insert(0, str(ROOT))
+    from brickwork.deliverables import WRITERS
     from brickwork.design import load_design
     from brickwork.pipeline import build
 
+    # the units (STLs + manifest) only, unless --deliverables: plates, 3MF, .3dm, GLB and
+    # the guide are measured apart (they are not the unit pipeline this bench is about)
+    skip = frozenset() if os.environ.get("BRICKWORK_BENCH_DELIVERABLES") else frozenset(n for n, _ in WRITERS)
     rows, columns = grid_for(units)
     tmp = Path(tempfile.mkdtemp(prefix="brickwork-bench-"))
     try:
@@ -188,7 +192,7 @@ def child(units: int, workers: int) -> dict:
         sampler.start()
         load0 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
         t0 = time.perf_counter()
-        report = build(design, tmp / "out", workers=workers, progress=False)
+        report = build(design, tmp / "out", workers=workers, progress=False, skip=skip)
         wall = time.perf_counter() - t0
         sampler.stop()
         load1 = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
@@ -255,6 +259,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", default="1,2", help="comma-separated worker counts (default 1,2)")
     ap.add_argument("--large", action="store_true", help="also measure memory at 50,000 units")
     ap.add_argument("--no-memory", action="store_true", help="skip the memory-vs-N builds")
+    ap.add_argument("--deliverables", action="store_true",
+                    help="also write plates/3MF, model.3dm, preview.glb and the guide (default: units only)")
     ap.add_argument("--child", nargs=2, type=int, metavar=("UNITS", "WORKERS"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
@@ -265,6 +271,8 @@ def main(argv=None) -> int:
         print(json.dumps(child(*a.child)))
         return 0
 
+    if a.deliverables:
+        os.environ["BRICKWORK_BENCH_DELIVERABLES"] = "1"
     workers = sorted({int(w) for w in a.workers.split(",") if w.strip()})
     try:
         rev = subprocess.run(["git", "-C", str(ROOT), "log", "-1", "--format=%h %cd", "--date=iso"],

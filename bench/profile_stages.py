@@ -179,7 +179,8 @@ def install():
     builder.signed_volume = wrap_fn("mesh: signed_volume", builder.signed_volume)
     builder._round_directed = wrap_fn("float32: _round_directed", builder._round_directed)
     builder.edge_defects = wrap_fn("check: edge_defects (closure)", builder.edge_defects)
-    builder.merge_exact = wrap_fn("float32: merge_exact", builder.merge_exact)
+    builder.merge_points = wrap_fn("float32: merge_points", builder.merge_points)
+    builder._components = wrap_fn("check: _components (csgraph)", builder._components)
     builder._shared_mask = wrap_fn("float32: _shared_mask", builder._shared_mask)
     stl.write_stl = wrap_fn("write: write_stl", stl.write_stl)
     real_unit = builder._build_unit
@@ -220,7 +221,9 @@ def main():
         design = load_design(tmp / "wall.toml", {"max_units": a.units})
         t0 = time.process_time()
         with timed("pipeline: model, manifest, rest"):
-            rep = build(design, tmp / "out", workers=1)
+            from brickwork.deliverables import WRITERS
+
+            rep = build(design, tmp / "out", workers=1, skip=frozenset(n for n, _ in WRITERS))
         wall = time.process_time() - t0
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -77,6 +77,7 @@ def _build_batch(task):
     # them keeps a worker's memory flat however many units it builds
     _MODEL.__dict__.pop("_joints", None)
     _MODEL.__dict__.pop("_insertion", None)
+    _MODEL.__dict__.pop("_tab_solids", None)
     out = []
     for row, col in cells:
         u = build_unit(_MODEL, row, col)
@@ -143,6 +144,7 @@ def _check_creases(model, degrees: float = 0.5):
 
     g = model.grid
     surf = model.surface
+    seam_only = not surf.may_fold      # smooth by construction: only a ring's seam can crease
     d = model.design
     p, root = connector_sizes(model)
     reach = 2.0 * (p + root + d.connectors.tolerance)
@@ -177,6 +179,8 @@ def _check_creases(model, degrees: float = 0.5):
     joints += [("grid.rows", False, float(g.v[k]), float(g.u[c]), float(g.u[c + 1]),
                 f"between rows {k} and {k + 1} of column {c + 1}")
                for k in range(1, g.rows) for c in range(g.columns)]
+    if seam_only:
+        joints = [j for j in joints if j[1] and j[2] in (0.0, 1.0)]
     for key, joint_u, centre, lo, hi, where in joints:
         if folds(joint_u, centre, lo, hi):
             raise DesignError(

@@ -87,9 +87,21 @@ def merge_exact(tri32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns ``(V (k, 3) float32, F (m, 3) int64)`` with V sorted by (x, y, z).
     -0.0 and 0.0 count as the same position.
     """
-    pts = tri32.reshape(-1, 3) + np.float32(0.0)        # folds -0.0 into 0.0
-    if len(pts) == 0:
+    if tri32.size == 0:
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int64)
+    v, inverse = merge_points(tri32.reshape(-1, 3))
+    return v, inverse.reshape(-1, 3)
+
+
+def merge_points(pts32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge identical float32 points (n, 3): ``(V (k, 3) sorted by (x, y, z), index (n,))``.
+
+    Merging a mesh's vertex list and re-indexing its triangles gives the same
+    result as :func:`merge_exact` on its triangles when every vertex is used.
+    """
+    pts = np.asarray(pts32, dtype=np.float32).reshape(-1, 3) + np.float32(0.0)   # folds -0.0 into 0.0
+    if len(pts) == 0:
+        return np.zeros((0, 3), np.float32), np.zeros(0, np.int64)
     order = np.lexsort((pts[:, 2], pts[:, 1], pts[:, 0]))
     s = pts[order]
     new = np.empty(len(s), dtype=bool)
@@ -98,7 +110,7 @@ def merge_exact(tri32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     group = np.cumsum(new) - 1
     inverse = np.empty(len(pts), dtype=np.int64)
     inverse[order] = group
-    return s[new], inverse.reshape(-1, 3)
+    return s[new], inverse
 
 
 def read_stl(path) -> tuple[np.ndarray, np.ndarray]:

@@ -24,12 +24,17 @@ class Surface:
     ----------
     closed_u : bool
         True when S(0, v) == S(1, v) for every v: the grid wraps in u.
+    may_fold : bool
+        False when the normal is known to be continuous (smooth kinds).
     kind : str
         The design's form kind that made it.
     """
 
     closed_u: bool = False
     kind: str = "surface"
+    # False when the surface is known to have continuous normals everywhere (no
+    # polyline corners, no knots of full multiplicity): folds need not be looked for
+    may_fold: bool = True
 
     # -- to implement -------------------------------------------------------
     def _evaluate(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -80,6 +85,7 @@ class Reoriented(Surface):
         self.reverse_u = bool(reverse_u)
         self.reverse_v = bool(reverse_v)
         self.kind = inner.kind
+        self.may_fold = inner.may_fold
         self.closed_u = inner.closed_u if closed_u is None else closed_u
 
     def _map(self, u, v):

@@ -19,6 +19,17 @@ from .base import Surface
 from .validate import as_numbers, as_degree, require
 
 
+def _c0_somewhere(knots: np.ndarray, degree: int) -> bool:
+    """True when the spline is only C0 somewhere inside its domain (or everywhere: degree 1)."""
+    if degree < 2:
+        return True
+    inner = knots[degree + 1:len(knots) - degree - 1]
+    if len(inner) == 0:
+        return False
+    _, counts = np.unique(inner, return_counts=True)
+    return bool(counts.max() >= degree)
+
+
 class NurbsSurface(Surface):
     """Tensor-product rational B-spline surface, domain mapped to [0, 1]^2."""
 
@@ -38,6 +49,9 @@ class NurbsSurface(Surface):
         hom = np.concatenate([self.points * self.weights[..., None], self.weights[..., None]], axis=-1)
         self._spline = NdBSpline((self.knots_u, self.knots_v), hom, (p, q))
         self.rational = not np.allclose(self.weights, self.weights.flat[0])
+        # tangent-continuous (C1 or better) where every interior knot's multiplicity
+        # stays below the degree; degree 1 or full-multiplicity knots can fold
+        self.may_fold = _c0_somewhere(self.knots_u, p) or _c0_somewhere(self.knots_v, q)
 
     def _xi(self, u, v):
         (a, b), (c, d) = self.domain_u, self.domain_v

@@ -27,6 +27,7 @@ def _prep(u, v, wrap):
 
 class BilinearSurface(Surface):
     kind = "quad"
+    may_fold = False   # affine / bilinear: smooth
 
     def __init__(self, corners):
         self.corners = np.asarray(corners, dtype=float).reshape(4, 3)

@@ -15,6 +15,7 @@ from .validate import as_point, as_positive, require
 
 class RectangleSurface(Surface):
     kind = "rectangle"
+    may_fold = False   # affine / bilinear: smooth
 
     def __init__(self, length: float, height: float, origin=(0.0, 0.0, 0.0), direction=(1.0, 0.0, 0.0)):
         self.length = float(length)

@@ -23,6 +23,8 @@ class TwoCurvesSurface(Surface):
     def __init__(self, bottom: ArcLengthCurve, top: ArcLengthCurve):
         self.bottom = bottom
         self.top = top
+        # interpolating splines of degree >= 2 have continuous tangents; polylines fold
+        self.may_fold = min(bottom.degree, top.degree) < 2
         self._both = None
         if bottom._inv is not None and top._inv is not None and bottom.periodic == top.periodic:
             # both curves in one 6-coordinate spline: one call gives B and T

@@ -12,11 +12,11 @@ import numpy as np
 from manifold3d import CrossSection, FillRule, Manifold, Mesh64, OpType
 
 from ..errors import DesignError, GeometryError
-from ..export.stl import merge_exact
+from ..export.stl import merge_points
 from ..lengths import factor
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
-from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, signed_volume
+from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, cross, signed_volume
 from .connectors import insertion_direction, joint, notch_lattice, notch_pieces, protrusion, tab_root
 from .label import fit_label
 from .void import pocket_lattice, pocket_region
@@ -57,6 +57,31 @@ def _manifold(v, f, name, what, face_ids=False):
     return m
 
 
+def _tab_solid(model, j, name):
+    """(manifold, vertices, faces) of a joint's tab; cached per model with the joints,
+    so the owner that carries it and the receiver that verifies it build it once."""
+    cache = model.__dict__.setdefault("_tab_solids", {})
+    key = (j.side, j.owner)
+    if key not in cache:
+        tv, tf, _ = block_mesh(j.tab, fold=TAB_FOLD)
+        cache[key] = (_manifold(tv, tf, name, f"{j.side} tab"), tv, tf)
+    return cache[key]
+
+
+def _components(f: np.ndarray, n: int) -> int:
+    """Connected components of the vertices used by triangles ``f`` (edges as links)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    a = f.ravel()
+    b = f[:, [1, 2, 0]].ravel()
+    g = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(n, n))
+    count, labels = connected_components(g, directed=False)
+    used = np.zeros(n, dtype=bool)
+    used[a] = True
+    return len(np.unique(labels[used]))
+
+
 def _check(m, name, what):
     if m.status().name != "NoError":
         raise GeometryError(name, f"{what} failed ({m.status().name})")
@@ -67,7 +92,7 @@ def _label_solid(model, row, col, pk, name):
     """Engraved label as a manifold warped onto the pocket floor / back face, or None."""
     d = model.design
     fitted = fit_label(name, pk.width, pk.height, d.unit.label_min_height)
-    if fitted is not None and _label_area_folds(model, pk):
+    if fitted is not None and model.surface.may_fold and _label_area_folds(model, pk):
         fitted = None
         why = "its area crosses a fold of the surface (e.g. a polyline corner)"
     else:
@@ -154,7 +179,7 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     if len(pair_v) == 0:
         return v32
     c = body_v.astype(np.float32).astype(np.float64)[body_f[pair_t]]  # (k, 3, 3)
-    n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    n = cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     for step in range(1, 33):
         dist = np.einsum("ij,ij->i", v32[pair_v].astype(np.float64) - c[:, 0], n)
@@ -219,8 +244,8 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         if nb is None or nb == me:
             continue
         j = joint(model, side, row, col)
-        tv, tf, _ = block_mesh(j.tab, fold=TAB_FOLD)
-        adds.append(_manifold(tv, tf, name, f"{side} tab"))
+        tab, tv, tf = _tab_solid(model, j, name)
+        adds.append(tab)
         tabs.append((side, unit_id(*nb)))
         # the part of the tab beyond the interface (between the root and end levels)
         tab_volume += signed_volume(tv, tf) * protrusion(model) / (protrusion(model) + tab_root(model))
@@ -283,8 +308,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     # Verified, not trusted: every received tab must be clear of this unit
     # (a boolean of nearly coplanar pieces can silently lose volume).
     for j in received:
-        tv, tf, _ = block_mesh(j.tab, fold=TAB_FOLD)
-        if (solid ^ _manifold(tv, tf, name, "received tab")).volume() > 1e-9 * vol_final:
+        if (solid ^ _tab_solid(model, j, name)[0]).volume() > 1e-9 * vol_final:
             raise _Pinched("a neighbour's tab would collide with the unit (its notch came out short)")
     parts = solid.decompose()
     if len(parts) != 1:
@@ -308,16 +332,18 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     v32 = _round_directed(v_out, fo, tri_src, v * scale, f, _shared_mask(model, row, col, tags))
     # merge vertices that became identical in float32 exactly as an STL reader
     # does (read_stl), drop collapsed triangles, and apply the check's own test
-    uniq, f32 = merge_exact(v32[fo])
+    # (every vertex of a manifold's mesh is used, so merging the vertex list is
+    # merging the triangles' corners, as the reader does)
+    uniq, index = merge_points(v32)
+    f32 = index[fo]
     ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
     f32 = f32[ok]
     if edge_defects(f32, len(uniq)) is not None:
         raise _Pinched("the mesh is not closed after float32 rounding (a pinched edge)")
-    # what a reader of the STL gets must be one valid solid
-    check = Manifold(Mesh64(vert_properties=np.array(uniq, dtype=np.float64),
-                            tri_verts=np.array(f32, dtype=np.uint64)))
-    if check.status().name != "NoError" or len(check.decompose()) != 1:
-        raise _Pinched("the float32 mesh is not one valid solid")
+    # what a reader of the STL gets must be one solid: closed (above) and connected
+    # (merging float32 vertices cannot split the solid; dropping collapsed triangles might)
+    if not ok.all() and _components(f32, len(uniq)) != 1:
+        raise _Pinched("the float32 mesh is not one solid")
     v_final = np.ascontiguousarray(uniq, dtype=np.float32)
     vol_out = signed_volume(v_final.astype(np.float64), f32)
     dirn = insertion_direction(model, row, col)

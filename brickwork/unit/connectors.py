@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..typology import unit_id
-from .block import A_MAX, A_MIN, B_MIN
+from .block import A_MAX, A_MIN, B_MIN, cross
 
 MAX_SECTIONS = 24
 
@@ -112,7 +112,7 @@ def _unit(v):
 
 
 def _triangle_normals(v, f):
-    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    n = cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
     return n / np.linalg.norm(n, axis=1, keepdims=True)
 
 
@@ -190,15 +190,6 @@ def _axes(side):
     return lambda a, b: (a, b)
 
 
-def _sections_needed(points, span_len, target):
-    """Segments so that the chord sag along the edge stays below target."""
-    d2 = points[2:] - 2 * points[1:-1] + points[:-2]
-    h = 1.0 / (len(points) - 1)
-    acc = np.linalg.norm(d2, axis=-1).max() / h**2  # per unit parameter^2 of the sampled span
-    need = np.sqrt(acc / (8.0 * max(target, 1e-9)))
-    return int(np.clip(np.ceil(need), 1, MAX_SECTIONS))
-
-
 def _grown(tab, tol, planes=None):
     """The tab lattice grown by ``tol`` mm on every face but the root.
 
@@ -217,7 +208,7 @@ def _grown(tab, tol, planes=None):
     et = np.broadcast_to(tab[:, :, 1:2] - tab[:, :, 0:1], tab.shape)  # t0 -> t1
 
     def normal(x, y, ref):
-        n = np.cross(x, y)
+        n = cross(x, y)
         n /= np.linalg.norm(n, axis=-1, keepdims=True)
         return n * np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
 
@@ -268,18 +259,17 @@ def _corner_normals(F: np.ndarray) -> np.ndarray:
     P, Q, _ = F.shape
     G = np.full((P + 2, Q + 2, 3), np.nan)
     G[1:-1, 1:-1] = F
-    out = []
+    xs, ys = [], []
     for sp in (-1, 1):
         for sq in (-1, 1):
             e1 = G[1 + sp:P + 1 + sp, 1:-1] - F
             e2 = G[1:-1, 1 + sq:Q + 1 + sq] - F
             dg = G[1 + sp:P + 1 + sp, 1 + sq:Q + 1 + sq] - F
-            for x, y in ((e1, e2), (e1, dg), (dg, e2)):
-                n = np.cross(x, y)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
-                out.append(n)
-    return np.stack(out, axis=2)
+            xs += [e1, e1, dg]
+            ys += [e2, dg, e2]
+    n = cross(np.stack(xs, axis=2), np.stack(ys, axis=2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return n / np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
 
 
 def _face_candidates(tab: np.ndarray, M: np.ndarray):
@@ -332,20 +322,31 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     t0 = 0.5 * (1.0 - conn.depth) * T
     t1 = 0.5 * (1.0 + conn.depth) * T
 
-    # middle `span` of the edge by arc length, at mid-thickness
+    # middle `span` of the edge by arc length, at mid-thickness; one surface
+    # evaluation serves the arc length and the sag of the tab's two edges
     a_s = np.linspace(a_lo, a_hi, 65)
     u, v = uv(a_s, np.full_like(a_s, bk))
-    mid = shell.points(u, v, 0.5 * T)
+    sf, _, _, nf = model.surface.frame(u, v)
+    sign = model.sign
+    mid = sf + (sign * 0.5 * T) * nf
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mid, axis=0), axis=1))])
     f0, f1 = 0.5 * (1 - conn.span), 0.5 * (1 + conn.span)
     a0, a1 = np.interp([f0 * cum[-1], f1 * cum[-1]], cum, a_s)
 
-    # sections along the edge
+    # sections along the edge: the chord sag of the t0 and t1 edges over the
+    # tab's span (second differences of the samples within it, scaled from the
+    # whole edge's parameter to the span's)
     target = max(0.02 * tol, 1e-3)
-    a_fine = np.linspace(a0, a1, 33)
-    u, v = uv(a_fine, np.full_like(a_fine, bk))
-    na = max(_sections_needed(shell.points(u, v, t0), a1 - a0, target),
-             _sections_needed(shell.points(u, v, t1), a1 - a0, target))
+    inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
+    k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
+    k1 = min(int(inside[-1]) + 1, len(a_s) - 2) if len(inside) else len(a_s) - 2
+    scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
+    na = 1
+    for t in (t0, t1):
+        pts = sf + (sign * t) * nf
+        d2 = pts[k0 + 1:k1 + 2] - 2 * pts[k0:k1 + 1] + pts[k0 - 1:k1]
+        acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
+        na = max(na, int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS)))
     a = np.linspace(a0, a1, na + 1)
     tt = np.array([t0, t1])
 
@@ -400,7 +401,7 @@ def _section_planes(tab, sweep):
     if np.abs(edge @ sweep).max() > _PLANAR_MAX_COS:
         return None
     thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)             # (A, 3)
-    m = np.cross(sweep, thick)
+    m = cross(sweep, thick)
     m /= np.linalg.norm(m, axis=1, keepdims=True)
     m *= np.sign(np.einsum("ij,ij->i", m, edge))[:, None]
     if np.einsum("ij,ij->i", m, edge).min() < 0.5:
@@ -441,7 +442,7 @@ def notch_lattice(j: Joint, extra: float = 0.0) -> np.ndarray | None:
     d = j.sweep
     g = j.notch if extra == 0 else _grown(j.tab, j.tolerance * (1.0 + extra), j.planes)
     end, root = g[:, 1], g[:, 0]                                   # (A, 2, 3) over (t0, t1)
-    q = np.cross(j.planes, d)                                      # in-plane, across d
+    q = cross(j.planes, d)                                      # in-plane, across d
     q *= np.sign(np.einsum("ij,ij->i", q, end[:, 1] - end[:, 0]))[:, None]
     qe = np.einsum("ati,ai->at", end, q)
     qr = np.einsum("ati,ai->at", root, q)

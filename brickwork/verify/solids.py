@@ -60,13 +60,17 @@ def edge_defects(F: np.ndarray, n_vertices: int) -> str | None:
     if len(F) == 0:
         return "no triangles"
     F = np.asarray(F, dtype=np.int64)
+    n = np.int64(max(n_vertices, 1))
+    a = F.ravel()
+    b = F[:, [1, 2, 0]].ravel()
+    # fast path: no repeated half-edge and the half-edges are exactly the reversed ones
+    key = np.sort(a * n + b)
+    if (a != b).all() and not (key[1:] == key[:-1]).any() and np.array_equal(key, np.sort(b * n + a)):
+        return None
     problems = []
     degenerate = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
     if degenerate.any():
         problems.append(f"{int(degenerate.sum())} degenerate triangles (repeated vertex)")
-    a = np.concatenate([F[:, 0], F[:, 1], F[:, 2]])
-    b = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
-    n = np.int64(max(n_vertices, 1))
     key = a * n + b
     uniq, counts = np.unique(key, return_counts=True)
     repeated = int((counts > 1).sum())

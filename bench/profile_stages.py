@@ -138,11 +138,15 @@ def install():
 
         @staticmethod
         def batch_boolean(ms, op):
-            notch = any(isinstance(m, TM) and m.kind == "notch" for m in ms)
-            name = "boolean: batch_boolean union of notch pieces" if notch else \
-                "boolean: batch_boolean union body + tabs"
+            name = ("boolean: subtract notches, pocket, label" if op == manifold3d.OpType.Subtract
+                    else "boolean: union (body + tabs; notch pieces)")
             with timed(name):
                 return TM(force(RealM.batch_boolean([unwrap(m) for m in ms], op), name))
+
+        @staticmethod
+        def compose(ms):
+            with timed("check: received-tab intersection (^)"):
+                return TM(RealM.compose([unwrap(m) for m in ms]))
 
     class CSProxy:
         def __new__(cls, polys, rule):

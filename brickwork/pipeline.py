@@ -24,14 +24,18 @@ from .errors import DesignError, OutputError
 from .lengths import factor
 from .typology import TYPOLOGIES, typology, unit_id
 
-TILE = 4  # tasks are tiles of TILE x TILE cells: neighbours share joint geometry within a task
+# tasks are tiles of cells: neighbours share joint geometry within a task, so larger tiles
+# compute fewer joints twice (1/8 of them at 8 x 8 instead of 1/4 at 4 x 4); small grids
+# keep 4 x 4 tiles so that every worker gets some
+TILE, TILE_LARGE, LARGE_GRID = 4, 8, 1024
 
 
 def _tiles(rows: int, columns: int):
     """Cells in square tiles (row-major inside each tile), tiles in row-major order."""
-    for r0 in range(0, rows, TILE):
-        for c0 in range(0, columns, TILE):
-            yield [(r, c) for r in range(r0, min(r0 + TILE, rows)) for c in range(c0, min(c0 + TILE, columns))]
+    n = TILE_LARGE if rows * columns >= LARGE_GRID else TILE
+    for r0 in range(0, rows, n):
+        for c0 in range(0, columns, n):
+            yield [(r, c) for r in range(r0, min(r0 + n, rows)) for c in range(c0, min(c0 + n, columns))]
 
 
 @dataclass(frozen=True)

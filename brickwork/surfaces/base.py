@@ -17,6 +17,13 @@ import numpy as np
 _H = 1e-6
 
 
+def _cross(a, b):
+    """np.cross over the last axis, without its axis shuffling (much faster on small arrays)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
 class Surface:
     """Abstract, immutable parametric surface on [0, 1]^2 (millimetres).
 
@@ -66,8 +73,8 @@ class Surface:
     def frame(self, u, v):
         """(S, Su, Sv, N) with N the unit normal Su x Sv / |Su x Sv|."""
         s, su, sv = self.derivatives(u, v)
-        n = np.cross(su, sv)
-        length = np.linalg.norm(n, axis=-1, keepdims=True)
+        n = _cross(su, sv)
+        length = np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
         n = n / np.where(length > 0, length, 1.0)
         return s, su, sv, n
 

@@ -74,30 +74,36 @@ def _topology(A: int, B: int, C: int):
     return f, tg, used
 
 
-def _fold(v: np.ndarray, f: np.ndarray, outward: bool) -> np.ndarray:
-    """Re-split every quad along the diagonal that folds it out of (or into) the block.
-
-    ``f`` lists each quad as two consecutive triangles sharing a diagonal
-    (as :func:`_grid_tris` emits them), outward-oriented. A quad whose fourth
-    vertex lies inside the plane of the first triangle folds outward (convex)
-    along the diagonal; otherwise the other diagonal is. Planar quads keep
-    their diagonal.
-    """
-    f = f.copy()
+@lru_cache(maxsize=512)
+def _quads(A: int, B: int, C: int) -> np.ndarray:
+    """(m/2, 4) corners of every quad of the block's faces, in the cyclic order of
+    the triangles of :func:`_topology`, whose diagonal is corner 0 - corner 2."""
+    f = _topology(A, B, C)[0]
     t1, t2 = f[0::2], f[1::2]
     k = np.arange(len(t1))[:, None]
     # rotate each triangle so that the corner it does not share with its partner comes first
     r1 = t1[k, (np.argmin((t1[:, :, None] == t2[:, None, :]).any(2), axis=1)[:, None] + [0, 1, 2]) % 3]
     r2 = t2[k, (np.argmin((t2[:, :, None] == t1[:, None, :]).any(2), axis=1)[:, None] + [0, 1, 2]) % 3]
-    # r1 = (o1, sa, sb), r2 = (o2, sb, sa): the quad is p0 p1 p2 p3 = sa o2 sb o1
-    p0, p1, p2, p3 = r1[:, 1], r2[:, 0], r1[:, 2], r1[:, 0]
-    n = cross(v[p1] - v[p0], v[p2] - v[p0])
-    h = np.einsum("ij,ij->i", v[p3] - v[p0], n)
-    swap = (h > 0) if outward else (h < 0)   # p3 above triangle 1: p0-p2 folds inward
-    q = np.stack([p0, p1, p2, p3], axis=1)[swap]
-    f[0::2][swap] = np.stack([q[:, 1], q[:, 2], q[:, 3]], axis=1)
-    f[1::2][swap] = np.stack([q[:, 1], q[:, 3], q[:, 0]], axis=1)
-    return f
+    # r1 = (o1, sa, sb), r2 = (o2, sb, sa): the quad is sa o2 sb o1
+    q = np.stack([r1[:, 1], r2[:, 0], r1[:, 2], r1[:, 0]], axis=1)
+    q.flags.writeable = False
+    return q
+
+
+def _fold(v: np.ndarray, q: np.ndarray, sign: float, outward: bool) -> np.ndarray:
+    """Triangles splitting every quad ``q`` (corners in cyclic order, outward when
+    ``sign`` > 0) along the diagonal that folds it out of (or into) the block.
+
+    A quad whose fourth corner lies above the plane of its first three folds
+    inward along the diagonal 0-2, so the other diagonal (1-3) folds it
+    outward. Planar quads keep the diagonal 0-2.
+    """
+    q0, q1, q2, q3 = (v[q[:, i]] for i in range(4))
+    h = sign * np.einsum("ij,ij->i", q3 - q0, cross(q1 - q0, q2 - q0))
+    swap = (h > 0) if outward else (h < 0)
+    t1 = np.where(swap[:, None], q[:, [1, 2, 3]], q[:, [0, 1, 2]])
+    t2 = np.where(swap[:, None], q[:, [1, 3, 0]], q[:, [0, 2, 3]])
+    return np.stack([t1, t2], axis=1).reshape(-1, 3)
 
 
 def block_mesh(x: np.ndarray, fold: str | None = None):
@@ -126,8 +132,9 @@ def block_mesh(x: np.ndarray, fold: str | None = None):
     f, tg, used = _topology(A, B, C)
     flat = x.reshape(-1, 3)
     v = np.ascontiguousarray(flat if used is None else flat[used], dtype=np.float64)
-    if signed_volume(v, f) < 0:
-        f = f[:, ::-1]
+    inside_out = signed_volume(v, f) < 0
     if fold is not None:
-        f = _fold(v, f, fold == "out")
+        f = _fold(v, _quads(A, B, C), -1.0 if inside_out else 1.0, fold == "out")
+    if inside_out:
+        f = f[:, ::-1]
     return v, np.ascontiguousarray(f), tg

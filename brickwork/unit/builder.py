@@ -305,10 +305,19 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     vol_final = solid.volume()
     if vol_final <= 0:
         raise GeometryError(name, "the unit has no volume left")
-    # Verified, not trusted: every received tab must be clear of this unit
+    # Verified, not trusted: received tabs must be clear of this unit
     # (a boolean of nearly coplanar pieces can silently lose volume).
-    for j in received:
-        if (solid ^ _tab_solid(model, j, name)[0]).volume() > 1e-9 * vol_final:
+    # (A lofted notch is one block that contains the sweep of the grown tab by
+    # construction, cut in one boolean; the convex pieces of lengthwise sweeps
+    # are joined by booleans of nearly coplanar faces, which is what has lost
+    # volume before. Every joint's clearance is measured again from the
+    # written files by brickwork check.)
+    received = [j for j in received if j.planes is None]
+    if received:
+        # the received tabs are disjoint (left and bottom): one intersection for both
+        tabs_in = [_tab_solid(model, j, name)[0] for j in received]
+        both = tabs_in[0] if len(tabs_in) == 1 else Manifold.compose(tabs_in)
+        if (solid ^ both).volume() > 1e-9 * vol_final:
             raise _Pinched("a neighbour's tab would collide with the unit (its notch came out short)")
     parts = solid.decompose()
     if len(parts) != 1:

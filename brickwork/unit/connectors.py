@@ -29,6 +29,8 @@ tolerance.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+
 import numpy as np
 
 from ..errors import DesignError
@@ -175,12 +177,17 @@ class Joint:
     owner: tuple[int, int]
     receiver: tuple[int, int]
     tab: np.ndarray           # (A, B, 2, 3) lattice of the tab block
-    notch: np.ndarray         # (A, B, 2, 3) lattice of the grown tab (before sweeping)
     sweep: np.ndarray         # unit vector: direction of the notch sweep
     sweep_length: float
     tolerance: float          # mm
     planes: np.ndarray | None = None   # (A, 3) unit normals of section planes that contain the
                                        # sweep, or None (sections at constant edge parameter)
+
+    @cached_property
+    def notch(self) -> np.ndarray:
+        """(A, B, 2, 3) lattice of the grown tab (before sweeping); computed when first asked
+        (planar joints sweep it; lengthwise ones offset the hulls of the tab instead)."""
+        return _grown(self.tab, self.tolerance, self.planes)
 
 
 def _axes(side):
@@ -233,22 +240,24 @@ def _grown(tab, tol, planes=None):
     # closer than tol to some of them. Raise each face's offset until the
     # vertex clears the plane of every triangle the tab's faces can have at
     # that corner (either diagonal of each quad) by tol.
-    # (Planar joints only: the convex hulls of the lengthwise sweep already
-    # take the outer diagonal of every quad.)
-    cands = _face_candidates(tab, M) if planes is not None else ()
-    for _ in range(3 if planes is not None else 0):
-        delta = np.linalg.solve(M, rhs)[..., 0]
-        grew = False
-        for k, (normals, mask) in enumerate(cands):
-            dots = np.einsum("...ki,...i->...k", normals, delta)
-            least = np.nanmin(np.where(np.isnan(dots), np.inf, dots), axis=-1)
-            short = np.where(mask & np.isfinite(least), tol - least, 0.0)
-            if short.max() > 1e-6 * tol:
-                rhs[..., k, 0] += np.maximum(short, 0.0)
-                grew = True
-        if not grew:
-            break
-    return tab + np.linalg.solve(M, rhs)[..., 0]
+    # (Planar joints only: lengthwise sweeps offset the hulls of the tab's
+    # slabs instead, see notch_pieces.)
+    delta = np.linalg.solve(M, rhs)[..., 0]
+    if planes is not None:
+        cands = _face_candidates(tab, M)
+        for _ in range(3):
+            grew = False
+            for k, (normals, mask) in enumerate(cands):
+                dots = np.einsum("...ki,...i->...k", normals, delta)
+                least = np.min(np.where(np.isnan(dots), np.inf, dots), axis=-1)
+                short = np.where(mask & np.isfinite(least), tol - least, 0.0)
+                if short.max() > 1e-6 * tol:
+                    rhs[..., k, 0] += np.maximum(short, 0.0)
+                    grew = True
+            if not grew:
+                break
+            delta = np.linalg.solve(M, rhs)[..., 0]
+    return tab + delta
 
 
 def _corner_normals(F: np.ndarray) -> np.ndarray:
@@ -276,19 +285,17 @@ def _face_candidates(tab: np.ndarray, M: np.ndarray):
     """Per row k of :func:`_grown`'s system ``M`` (a, b, t): the normals of the
     triangles of that face around each vertex, (A, 2, 2, 12, 3), oriented like
     the row's mean outward normal ``M[..., k, :]``, and a mask of the vertices
-    where that face is grown (a: first and last section; b: the end; t: all)."""
+    where that face is grown (b: the end; t: all; a: none, since the sections
+    of a planar joint are planar)."""
     A = tab.shape[0]
     nan = np.full(tab.shape[:3] + (12, 3), np.nan)
-    ca = nan.copy()
-    for i in (0, A - 1):
-        ca[i] = _corner_normals(tab[i])
+    ca = nan.copy()      # the end faces lie in their section planes: flat, nothing to add
     cb = nan.copy()
     cb[:, 1] = _corner_normals(tab[:, 1])
     ct = nan.copy()
     for k in (0, 1):
         ct[:, :, k] = _corner_normals(tab[:, :, k])
     masks = [np.zeros(tab.shape[:3], bool), np.zeros(tab.shape[:3], bool), np.ones(tab.shape[:3], bool)]
-    masks[0][[0, -1]] = True
     masks[1][:, 1] = True
     out = []
     for k, c in enumerate((ca, cb, ct)):
@@ -374,11 +381,10 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     planes = _section_planes(tab, sweep)
     if planes is not None:
         tab = _onto_planes(tab, planes)
-    notch = _grown(tab, tol, planes)
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
-    j = Joint(side, owner, receiver, tab, notch, sweep, length, tol, planes)
+    j = Joint(side, owner, receiver, tab, sweep, length, tol, planes)
     cache[key] = j
     return j
 

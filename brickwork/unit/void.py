@@ -74,11 +74,8 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
     su = np.linspace(u0, u1, 5)
     sv = np.linspace(v0, v1, 5)
     U, V = np.meshgrid(su, sv, indexing="ij")
-    gmax_u, gmax_v = 0.0, 0.0
-    for t in (t_floor, T):
-        gu, gv = model.shell.gradient_norms(U, V, np.full_like(U, t))
-        gmax_u = max(gmax_u, float(np.nanmax(gu)))
-        gmax_v = max(gmax_v, float(np.nanmax(gv)))
+    gu, gv = model.shell.gradient_norms(U[None], V[None], np.array([t_floor, T])[:, None, None])
+    gmax_u, gmax_v = float(np.nanmax(gu)), float(np.nanmax(gv))
     pu0 = u0 + inset["left"] * gmax_u
     pu1 = u1 - inset["right"] * gmax_u
     pv0 = v0 + inset["bottom"] * gmax_v

@@ -8,6 +8,8 @@ a build that died is removed by the next build of the same output.
 
 from __future__ import annotations
 
+import collections
+import itertools
 import json
 import multiprocessing as mp
 import os
@@ -82,18 +84,52 @@ def _build_batch(task):
     _MODEL.__dict__.pop("_joints", None)
     _MODEL.__dict__.pop("_insertion", None)
     _MODEL.__dict__.pop("_tab_solids", None)
+    from .export.manifest import dumps_unit
+
+    k3 = factor(_MODEL.design.output_units) ** 3
     out = []
     for row, col in cells:
         u = build_unit(_MODEL, row, col)
         write_stl(Path(units_dir) / f"{u.id}.stl", u.vertices, u.faces)
-        out.append({
+        e = manifest_entry(_MODEL, k3, {
             "id": u.id, "row": row, "column": col, "typology": u.typology,
             "volume": u.volume, "bbox": [list(u.bbox[0]), list(u.bbox[1])],
             "insertion_direction": list(u.insertion_direction),
             "tabs": [{"side": s, "into": i} for s, i in u.tabs],
             "removed": dict(u.removed), "tab_volume": u.tab_volume, "labelled": u.labelled,
         })
+        # the manifest text is rendered here, in the worker; the build keeps the figures
+        out.append(UnitLine(e["order"], dumps_unit(e), e["typology"], e["volume"], e["removed"]["void"],
+                            e["removed"]["label"], e["removed"]["notch"] - e["tab_volume"]))
     return out
+
+
+@dataclass(frozen=True)
+class UnitLine:
+    """A built unit as the build needs it: its manifest text and the figures it adds up."""
+
+    order: int
+    text: str                 # dumps_unit() of the manifest entry
+    typology: str
+    volume: float
+    void: float
+    label: float
+    notch_clearance: float    # notch material removed beyond the tab that fills it
+
+
+def manifest_entry(model, k3: float, e: dict) -> dict:
+    """A worker's raw unit record -> its manifest entry (volumes in output units^3)."""
+    g = model.grid
+    r, c = e["row"], e["column"]
+    removed = e.pop("removed")
+    tab = e.pop("tab_volume") / k3
+    e["removed"] = {"void": removed["void"] / k3, "label": removed["label"] / k3,
+                    "notch": removed["notch_clearance"] / k3}
+    e["removed"]["notch_clearance"] = e["removed"]["notch"]
+    e["tab_volume"] = tab
+    e.update(file=f"units/{e['id']}.stl", neighbours=_neighbours(model, r, c), order=model.order(r, c))
+    assert e["typology"] == typology(r, c, g.rows, g.columns, g.closed_u)
+    return e
 
 
 def _validate(model):
@@ -274,11 +310,17 @@ def _results(batches, workers: int, deadline, max_seconds):
     avail = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
     cpus = tuple(avail) if len(avail) >= workers else ()
     ex = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(cpus,))
-    futures = []
+    futures = collections.deque()
     finished = False
+    ahead = 4 * workers      # tasks in flight: enough to keep every worker busy; results are
+    todo = iter(batches)     # released as they are taken, so memory does not grow with the grid
     try:
-        futures = [ex.submit(_build_batch, b) for b in batches]
-        for fut, (_, tile) in zip(futures, batches):
+        for b in itertools.islice(todo, ahead):
+            futures.append((ex.submit(_build_batch, b), b[1]))
+        while futures:
+            fut, tile = futures.popleft()
+            for b in itertools.islice(todo, 1):
+                futures.append((ex.submit(_build_batch, b), b[1]))
             wait = None if deadline is None else max(0.0, deadline - time.perf_counter())
             try:
                 res = fut.result(timeout=wait)
@@ -293,7 +335,7 @@ def _results(batches, workers: int, deadline, max_seconds):
         finished = True
     finally:
         if not finished:
-            for fut in futures:
+            for fut, _ in futures:
                 fut.cancel()
             for proc in list((getattr(ex, "_processes", None) or {}).values()):   # stop tiles in progress now
                 proc.terminate()
@@ -390,7 +432,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         max_seconds = DEFAULT_MAX_SECONDS
     global _MODEL
     from .design import design_to_dict
-    from .export.manifest import dumps_unit, write_manifest_streamed
+    from .export.manifest import write_manifest_streamed
     from .model import Model
 
     start = time.perf_counter()
@@ -433,10 +475,10 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
                 for res in results:
                     for e in res:
                         e = acc.add(e)
-                        pending[e["order"]] = e
+                        pending[e.order] = e.text
                     # tiles finish in order, so at most one band of rows waits here
                     while acc.written in pending:
-                        fh.write(json.dumps(dumps_unit(pending.pop(acc.written))) + "\n")
+                        fh.write(json.dumps(pending.pop(acc.written)) + "\n")
                         acc.written += 1
                     if bar is not None:
                         bar.update(len(res))
@@ -473,7 +515,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
 
 
 class _Totals:
-    """Turns worker results into manifest entries and keeps the running totals."""
+    """Keeps the running totals of the units built (and the header of the manifest)."""
 
     def __init__(self, model, design):
         from .unit.block import signed_volume
@@ -487,25 +529,15 @@ class _Totals:
         self.totals = {"units": 0, "volume": 0.0, "shell_volume": shell / self.k3, "removed_void": 0.0,
                        "removed_label": 0.0, "notch_clearance": 0.0}
 
-    def add(self, e: dict) -> dict:
-        model, k3, g = self.model, self.k3, self.model.grid
-        r, c = e["row"], e["column"]
-        removed = e.pop("removed")
-        tab = e.pop("tab_volume") / k3
-        e["removed"] = {"void": removed["void"] / k3, "label": removed["label"] / k3,
-                        "notch": removed["notch_clearance"] / k3}
-        e["removed"]["notch_clearance"] = e["removed"]["notch"]
-        e["tab_volume"] = tab
-        e.update(file=f"units/{e['id']}.stl", neighbours=_neighbours(model, r, c), order=model.order(r, c))
-        assert e["typology"] == typology(r, c, g.rows, g.columns, g.closed_u)
+    def add(self, e: UnitLine) -> UnitLine:
         t = self.totals
         t["units"] += 1
-        t["volume"] += e["volume"]
-        t["removed_void"] += e["removed"]["void"]
-        t["removed_label"] += e["removed"]["label"]
+        t["volume"] += e.volume
+        t["removed_void"] += e.void
+        t["removed_label"] += e.label
         # notch material removed beyond the tab that fills it: clearances and insertion paths
-        t["notch_clearance"] += e["removed"]["notch"] - tab
-        self.counts[e["typology"]] += 1
+        t["notch_clearance"] += e.notch_clearance
+        self.counts[e.typology] += 1
         return e
 
     def header(self, design_dict: dict) -> dict:

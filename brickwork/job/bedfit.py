@@ -205,11 +205,31 @@ def grid_suggestion(design, model=None) -> str:
             f"{g.rows} x {g.columns}); set [grid] fit = \"bed\" (or --fit-bed) to choose it with a safety margin")
 
 
+def _lattice_extents(model):
+    """(columns, rows, 3) sorted sides of each cell's axis-aligned box, from the model's
+    lattice (exact for the cell's body: its faces are flat between lattice points), or
+    None for rings (whose last column wraps to the first lattice line)."""
+    g = model.grid
+    if g.closed_u:
+        return None
+    ci, ri = np.asarray(g.col_index), np.asarray(g.row_index)
+    out = []
+    for red, pick in ((np.minimum, np.minimum(model.inner, model.outer)),
+                      (np.maximum, np.maximum(model.inner, model.outer))):
+        # per cell, lattice lines ci[k]..ci[k+1] inclusive (reduceat stops before ci[k+1])
+        a = red(red.reduceat(pick, ci[:-1], axis=0), pick[ci[1:]])
+        out.append(red(red.reduceat(a, ri[:-1], axis=1), a[:, ri[1:]]))
+    return -np.sort(-(out[1] - out[0]), axis=-1)
+
+
 def refuse_oversized(model) -> None:
     """DesignError("grid") before building when a nominal cell cannot fit the bed in any orientation."""
     design = model.design
     printer = design.printer
     bed_sorted = -np.sort(-np.asarray(printer.bed, dtype=np.float64))
+    ext = _lattice_extents(model)
+    if ext is not None and np.all(bed_sorted - ext >= 0):
+        return          # every cell's axis-aligned box already fits: nothing to estimate
     est = CellEstimator(design, model.surface)
     g = model.grid
     est._breaks = lambda count, along_u: np.asarray(g.u if along_u else g.v, dtype=np.float64)

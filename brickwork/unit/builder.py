@@ -264,8 +264,10 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         if lat is not None:
             cuts.append(_manifold(*block_mesh(lat, fold="out")[:2], name, f"notch of {side} tab"))
         else:
-            pieces += notch_pieces(j, reach, extra)
-        received.append(j)
+            mine = notch_pieces(j, reach, extra)
+            pieces += mine
+            if len(mine) > 1:
+                received.append(j)      # a notch joined from pieces: verify it below
         has[flag] = True
 
     # One CSG tree, evaluated once: (body + tabs) - (notches + pocket + label).
@@ -305,14 +307,12 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     vol_final = solid.volume()
     if vol_final <= 0:
         raise GeometryError(name, "the unit has no volume left")
-    # Verified, not trusted: received tabs must be clear of this unit
-    # (a boolean of nearly coplanar pieces can silently lose volume).
-    # (A lofted notch is one block that contains the sweep of the grown tab by
-    # construction, cut in one boolean; the convex pieces of lengthwise sweeps
-    # are joined by booleans of nearly coplanar faces, which is what has lost
-    # volume before. Every joint's clearance is measured again from the
-    # written files by brickwork check.)
-    received = [j for j in received if j.planes is None]
+    # Verified, not trusted: the tabs received by notches joined from convex
+    # pieces must be clear of this unit (booleans of the pieces' nearly coplanar
+    # faces are what has lost volume before). A notch made as one solid (a
+    # lofted block, or a single convex piece) contains the sweep of the grown
+    # tab by construction and is cut in one boolean; brickwork check measures
+    # every joint's clearance again from the written files.
     if received:
         # the received tabs are disjoint (left and bottom): one intersection for both
         tabs_in = [_tab_solid(model, j, name)[0] for j in received]

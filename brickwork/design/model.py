@@ -19,6 +19,7 @@ DEFAULT_VOID_RATIO = 0.25             # pocket inset from each edge: ratio x edg
 DEFAULT_VOID_DEPTH = 0.5              # pocket depth, fraction of thickness
 DEFAULT_LABEL_DEPTH_MM = 0.8
 DEFAULT_LABEL_MIN_HEIGHT_MM = 3.0
+DEFAULT_LABEL_TEXT = "{id}"           # engraved text: str.format with {id}, {row}, {column}
 DEFAULT_MIN_WALL_MM = 1.5             # min wall = max(this, 3 x tolerance)
 MAX_UNITS = 250_000                   # rows x columns beyond this needs --max-units
 
@@ -62,6 +63,7 @@ class UnitSpec:
     allow_unlabelled: bool = False     # True: warn and skip labels that cannot fit
     min_wall: float = DEFAULT_MIN_WALL_MM
     chord_tolerance: float = DEFAULT_CHORD_TOLERANCE_MM
+    label_text: str = DEFAULT_LABEL_TEXT   # template of the engraved text ({id}, {row}, {column})
 
 
 @dataclass(frozen=True)

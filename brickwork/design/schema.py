@@ -19,7 +19,7 @@ from typing import Any
 from brickwork.design.model import (
     DEFAULT_CHORD_TOLERANCE_MM,
     DEFAULT_LABEL_DEPTH_MM,
-    DEFAULT_LABEL_MIN_HEIGHT_MM,
+    DEFAULT_LABEL_MIN_HEIGHT_MM, DEFAULT_LABEL_TEXT,
     DEFAULT_TAB_DEPTH,
     DEFAULT_TAB_PROTRUSION,
     DEFAULT_TAB_SPAN,
@@ -61,7 +61,7 @@ _FORM_KIND_KEYS = {
 _SECTION_KEYS = {
     "grid": ("rows", "columns", "spacing", "fit"),
     "unit": ("thickness", "flip", "void", "void_ratio", "void_depth", "label", "label_depth",
-             "label_min_height", "allow_unlabelled", "min_wall", "chord_tolerance"),
+             "label_min_height", "allow_unlabelled", "min_wall", "chord_tolerance", "label_text"),
     "connectors": ("tolerance", "protrusion", "span", "depth"),
     "printer": ("profile",),
 }
@@ -152,6 +152,31 @@ def _choice(value: Any, key: str, choices, what: str = "") -> str:
         lead = f"unknown {what} {shown}" if what else f"got {shown}"
         raise DesignError(key, f"{lead}; accepted: {_quote_list(choices)}")
     return value
+
+
+LABEL_FIELDS = ("id", "row", "column")
+
+
+def _label_text(value: Any, key: str = "unit.label_text") -> str:
+    """A label template: str.format text with the fields {id}, {row}, {column} only; never empty."""
+    import string
+
+    text = _string(value, key)
+    try:
+        parts = list(string.Formatter().parse(text))
+    except ValueError as exc:
+        raise DesignError(key, f"not a valid template {text!r} ({exc}); write {{id}}, {{row}}, {{column}}, "
+                               "and {{ }} for literal braces") from None
+    for _, field_name, spec, conv in parts:
+        if field_name is None:
+            continue
+        if field_name not in LABEL_FIELDS or spec or conv:
+            shown = "{" + field_name + ("!" + conv if conv else "") + (":" + spec if spec else "") + "}"
+            raise DesignError(key, f"unknown field {shown} in {text!r}; accepted: {{id}}, {{row}}, {{column}} "
+                                   "(no format spec or conversion)")
+    if not text.format(id="A1", row=1, column=1).strip():
+        raise DesignError(key, f"{text!r} engraves nothing; give some text, e.g. \"{{id}}\"")
+    return text
 
 
 def _fraction(value: Any, key: str, hi: float = 1.0) -> float:
@@ -522,6 +547,7 @@ def design_from_raw(raw: dict, source: Path | None = None, overrides: dict | Non
         min_wall=L.positive(u["min_wall"], "unit.min_wall") if "min_wall" in u else printer.min_wall,
         chord_tolerance=L.positive(u["chord_tolerance"], "unit.chord_tolerance") if "chord_tolerance" in u
         else DEFAULT_CHORD_TOLERANCE_MM,
+        label_text=_label_text(u["label_text"]) if "label_text" in u else DEFAULT_LABEL_TEXT,
     )
 
     # connectors

@@ -91,7 +91,8 @@ def _check(m, name, what):
 def _label_solid(model, row, col, pk, name):
     """Engraved label as a manifold warped onto the pocket floor / back face, or None."""
     d = model.design
-    fitted = fit_label(name, pk.width, pk.height, d.unit.label_min_height)
+    text = d.unit.label_text.format(id=name, row=row + 1, column=col + 1)   # unit.label_text (1-based)
+    fitted = fit_label(text, pk.width, pk.height, d.unit.label_min_height)
     if fitted is not None and model.surface.may_fold and _label_area_folds(model, pk):
         fitted = None
         why = "its area crosses a fold of the surface (e.g. a polyline corner)"
@@ -103,7 +104,7 @@ def _label_solid(model, row, col, pk, name):
             return None
         raise DesignError(
             "unit.label",
-            f"label {name!r} does not fit on unit {name} ({why}); lower unit.label_min_height, use "
+            f"label {text!r} does not fit on unit {name} ({why}); lower unit.label_min_height, use "
             "fewer rows/columns, or set unit.allow_unlabelled = true to leave such units unlabelled",
         )
     polys, _ = fitted

@@ -12,11 +12,11 @@ import argparse
 import sys
 
 from brickwork import __version__
-from brickwork.cli import build, check, guide, printers
+from brickwork.cli import build, check, coupon, guide, printers, reprint
 from brickwork.errors import BrickworkError, DesignError, GeometryError, OutputError
 
 PROG = "brickwork"
-SUBCOMMANDS = (build, check, printers, guide)
+SUBCOMMANDS = (build, check, printers, guide, reprint, coupon)
 
 
 def make_parser() -> argparse.ArgumentParser:

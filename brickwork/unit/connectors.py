@@ -343,42 +343,54 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     # sections along the edge: the chord sag of the t0 and t1 edges over the
     # tab's span (second differences of the samples within it, scaled from the
     # whole edge's parameter to the span's)
-    target = max(0.02 * tol, 1e-3)
-    inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
-    k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
-    k1 = min(int(inside[-1]) + 1, len(a_s) - 2) if len(inside) else len(a_s) - 2
-    scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
-    na = 1
-    for t in (t0, t1):
-        pts = sf + (sign * t) * nf
-        d2 = pts[k0 + 1:k1 + 2] - 2 * pts[k0:k1 + 1] + pts[k0 - 1:k1]
-        acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
-        na = max(na, int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS)))
-    a = np.linspace(a0, a1, na + 1)
-    tt = np.array([t0, t1])
-
-    p = protrusion(model)
-    r = tab_root(model)
-    A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
-    u, v = uv(A, np.full_like(A, bk))
-    gu, gv = shell.gradient_norms(u, v, Tt)
-    gb = gu if side == "right" else gv
-    b_end = bk + p * gb
-    b_root = bk - r * gb
-    # across-edge lattice: root and end only; no lattice line on the interface,
-    # where it would nearly coincide with the body's facets and leave slivers
-    bl = np.stack([b_root, b_end], axis=1)  # (na+1, 2, 2)
-    Aa = np.broadcast_to(A[:, None, :], bl.shape)
-    Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
-    u, v = uv(Aa, bl)
-    tab = shell.points(u, v, Tb)  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
-
-    # sweep direction
+    # A notch swept across the edge in section planes is exact for the faceted tab
+    # whatever the sections, so they need only follow the surface (a quarter of the
+    # chord tolerance); the convex pieces of a lengthwise sweep need them dense
+    # (a fiftieth of the clearance).
     if placed_before(model, owner, receiver):
         sweep = insertion_direction(model, *receiver)
     else:
         sweep = -insertion_direction(model, *owner)
+    tangent = np.diff(mid, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    across = np.abs(tangent @ sweep).max() <= _PLANAR_MAX_COS
+    fine = max(0.02 * tol, 1e-3)
+    target = max(fine, 0.25 * model.design.unit.chord_tolerance) if across else fine
+    inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
+    k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
+    k1 = min(int(inside[-1]) + 1, len(a_s) - 2) if len(inside) else len(a_s) - 2
+    scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
+    tt = np.array([t0, t1])
+    p = protrusion(model)
+    r = tab_root(model)
+
+    def tab_lattice(target):
+        na = 1
+        for t in (t0, t1):
+            pts = sf + (sign * t) * nf
+            d2 = pts[k0 + 1:k1 + 2] - 2 * pts[k0:k1 + 1] + pts[k0 - 1:k1]
+            acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
+            na = max(na, int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS)))
+        a = np.linspace(a0, a1, na + 1)
+        A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
+        u, v = uv(A, np.full_like(A, bk))
+        gu, gv = shell.gradient_norms(u, v, Tt)
+        gb = gu if side == "right" else gv
+        b_end = bk + p * gb
+        b_root = bk - r * gb
+        # across-edge lattice: root and end only; no lattice line on the interface,
+        # where it would nearly coincide with the body's facets and leave slivers
+        bl = np.stack([b_root, b_end], axis=1)  # (na+1, 2, 2)
+        Aa = np.broadcast_to(A[:, None, :], bl.shape)
+        Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
+        u, v = uv(Aa, bl)
+        return shell.points(u, v, Tb)  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
+
+    tab = tab_lattice(target)
     planes = _section_planes(tab, sweep)
+    if planes is None and target > fine:      # not planar after all: dense sections
+        tab = tab_lattice(fine)
+        planes = _section_planes(tab, sweep)
     if planes is not None:
         tab = _onto_planes(tab, planes)
     lat = model.cell_lattice(*receiver)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import sys
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -29,3 +32,64 @@ def built(tmp_path_factory):
         return cache[key]
 
     return get
+
+
+# --- property design counts (tests/property): summed over pytest-xdist workers ----------------
+_MERGED: Counter = Counter()
+
+
+def _local_stats() -> Counter:
+    mod = sys.modules.get("property_designs")
+    return Counter(getattr(mod, "STATS", {}) or {})
+
+
+def _bulk_limits(stats):
+    mod = sys.modules.get("test_property_build")
+    if mod is not None:
+        return mod.BULK_SHARDS, mod.BULK_MIN_OK
+    return stats.get("bulk tests: shards"), stats.get("bulk tests: min ok")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    workeroutput = getattr(session.config, "workeroutput", None)
+    stats = _local_stats()
+    mod = sys.modules.get("test_property_build")
+    if workeroutput is not None:                   # an xdist worker: hand the counts over
+        out = dict(stats)
+        if mod is not None:
+            out["bulk tests: shards"], out["bulk tests: min ok"] = mod.BULK_SHARDS, mod.BULK_MIN_OK
+        workeroutput["brickwork_stats"] = out
+        return
+    total = _MERGED + stats
+    shards, min_ok = _bulk_limits(total)
+    for k in ("bulk tests: shards", "bulk tests: min ok"):
+        total.pop(k, None)
+    session.config._brickwork_stats = total
+    ok = total["bulk: built and checked"]
+    # the whole bulk suite ran in the CI profile: it must have built and checked min_ok designs
+    if (shards and os.environ.get("HYPOTHESIS_PROFILE", "ci") == "ci" and total["bulk tests: run"] == shards
+            and ok < min_ok):
+        session.config._brickwork_short = f"bulk property suite: {ok} designs built and checked, fewer than {min_ok}"
+        session.exitstatus = 1
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error):
+    out = dict(getattr(node, "workeroutput", {}).get("brickwork_stats", {}))
+    for k in ("bulk tests: shards", "bulk tests: min ok"):     # the same on every worker: keep one
+        if k in out:
+            _MERGED[k] = out.pop(k)
+    _MERGED.update(out)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    stats = getattr(config, "_brickwork_stats", None)
+    if not stats:
+        return
+    tr = terminalreporter
+    tr.section("brickwork property designs")
+    for key in sorted(stats):
+        tr.write_line(f"{key}: {stats[key]}")
+    short = getattr(config, "_brickwork_short", None)
+    if short:
+        tr.write_line(f"FAILED: {short}", red=True)

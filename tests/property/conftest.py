@@ -33,15 +33,5 @@ settings.register_profile(
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
-
-def pytest_terminal_summary(terminalreporter, exitstatus, config):
-    try:
-        from property_designs import STATS
-    except ImportError:
-        return
-    if not STATS:
-        return
-    tr = terminalreporter
-    tr.section("brickwork property designs")
-    for key in sorted(STATS):
-        tr.write_line(f"{key}: {STATS[key]}")
+# the counts of tests/property (property_designs.STATS) are summed over the xdist workers and
+# printed by tests/conftest.py, which also enforces the bulk suite's minimum

@@ -94,9 +94,17 @@ def _convex_ccw(pts2d) -> bool:
     return True
 
 
-def _grid_and_cells(draw, max_rows=4, max_cols=5):
-    rows = draw(st.integers(1, max_rows), label="rows")
-    cols = draw(st.integers(1, max_cols), label="columns")
+def _tiny_count(draw, label):
+    """1-3 rows or columns, mostly 1 or 2 (the bulk suite: per-design overhead dominates)."""
+    return draw(st.sampled_from([1, 1, 2, 2, 2, 3]), label=label)
+
+
+def _grid_and_cells(draw, max_rows=4, max_cols=5, tiny=False):
+    if tiny:
+        rows, cols = _tiny_count(draw, "rows"), _tiny_count(draw, "columns")
+    else:
+        rows = draw(st.integers(1, max_rows), label="rows")
+        cols = draw(st.integers(1, max_cols), label="columns")
     cw = draw(st.floats(MIN_CELL_MM, MAX_CELL_MM), label="cell width mm")
     ch = draw(st.floats(MIN_CELL_MM, MAX_CELL_MM), label="cell height mm")
     return rows, cols, cw, ch
@@ -127,8 +135,8 @@ def _quad_local_corners(draw, W, H, inplane, outplane):
 
 
 @st.composite
-def quad_corners_form(draw):
-    rows, cols, cw, ch = _grid_and_cells(draw)
+def quad_corners_form(draw, tiny=False):
+    rows, cols, cw, ch = _grid_and_cells(draw, tiny=tiny)
     W, H = cw * cols, ch * rows
     theta, origin = _plan(draw)
     outplane = draw(st.sampled_from([0.0, 0.08, 0.2]), label="out-of-plane")
@@ -155,8 +163,8 @@ def _bulged_edge(a, b, n_inner, amp_in, amp_out):
 
 
 @st.composite
-def quad_edges_form(draw):
-    rows, cols, cw, ch = _grid_and_cells(draw)
+def quad_edges_form(draw, tiny=False):
+    rows, cols, cw, ch = _grid_and_cells(draw, tiny=tiny)
     W, H = cw * cols, ch * rows
     theta, origin = _plan(draw)
     local = draw(_quad_local_corners(W, H, 0.1, 0.1).filter(
@@ -177,8 +185,8 @@ def quad_edges_form(draw):
 
 
 @st.composite
-def two_curves_form(draw):
-    rows, cols, cw, ch = _grid_and_cells(draw)
+def two_curves_form(draw, tiny=False):
+    rows, cols, cw, ch = _grid_and_cells(draw, tiny=tiny)
     L, H = cw * cols, ch * rows
     theta, origin = _plan(draw)
     degree = draw(st.sampled_from([1, 3]), label="degree")
@@ -215,21 +223,23 @@ def _bezier_square(n):
     return [-1.0, -1 / 3, 1 / 3, 1.0], [1.0, -1 / 3, -1 / 3, 1.0]
 
 
-def _surface_grid(draw, a, b):
-    """Rows/columns so that cells stay under MAX_CELL_MM for a 2a x 2b patch."""
+def _surface_grid(draw, a, b, top=None):
+    """Rows/columns so that cells stay under MAX_CELL_MM for a 2a x 2b patch (at most ``top`` each)."""
     cmin = max(1, math.ceil(2 * a / MAX_CELL_MM))
     rmin = max(1, math.ceil(2 * b / MAX_CELL_MM))
-    cols = draw(st.integers(cmin, max(cmin, 5)), label="columns")
-    rows = draw(st.integers(rmin, max(rmin, 4)), label="rows")
+    cols = draw(st.integers(cmin, max(cmin, top or 5)), label="columns")
+    rows = draw(st.integers(rmin, max(rmin, top or 4)), label="rows")
     return rows, cols
 
 
 @st.composite
-def nurbs_quadric_form(draw):
-    """Saddle z = k(x^2 - y^2) or dome z = -k(x^2 + y^2), exact as a Bezier patch, 150-400 mm."""
+def nurbs_quadric_form(draw, tiny=False):
+    """Saddle z = k(x^2 - y^2) or dome z = -k(x^2 + y^2), exact as a Bezier patch, 150-400 mm
+    (tiny: 100-300 mm, so 1-3 rows and columns keep cells under MAX_CELL_MM)."""
     shape = draw(st.sampled_from(["saddle", "dome"]), label="shape")
-    a = draw(st.floats(75.0, 200.0), label="half length x")
-    b = draw(st.floats(75.0, 200.0), label="half length y")
+    lo, hi = (50.0, 1.5 * MAX_CELL_MM) if tiny else (75.0, 200.0)
+    a = draw(st.floats(lo, hi), label="half length x")
+    b = draw(st.floats(lo, hi), label="half length y")
     rel = draw(st.floats(0.03, 0.2), label="rise / size")
     k = rel * 2 * min(a, b) / max(a, b) ** 2          # max |z| ~ rel x 2 min(a, b)
     n = draw(st.sampled_from([3, 4]), label="control points per side")
@@ -258,14 +268,14 @@ def nurbs_quadric_form(draw):
     if draw(st.booleans(), label="explicit knots"):
         form["knots_u"] = [0] * n + [1] * n
         form["knots_v"] = [0] * n + [1] * n
-    rows, cols = _surface_grid(draw, a, b)
+    rows, cols = _surface_grid(draw, a, b, top=3 if tiny else None)
     return form, (rows, cols), f"surface-{shape}"
 
 
 @st.composite
-def nurbs_bulged_wall_form(draw):
+def nurbs_bulged_wall_form(draw, tiny=False):
     """A vertical wall patch with a bulge out of its plane (and optionally a bow in plan)."""
-    rows, cols, cw, ch = _grid_and_cells(draw)
+    rows, cols, cw, ch = _grid_and_cells(draw, tiny=tiny)
     L, H = cw * cols, ch * rows
     theta, origin = _plan(draw)
     nu = draw(st.integers(4, 6), label="points along")
@@ -287,13 +297,68 @@ def nurbs_bulged_wall_form(draw):
     return form, (rows, cols), "surface-bulged-wall"
 
 
+@st.composite
+def ring_form(draw, tiny=False):
+    """A closed surface: two closed curves (first point = last point), so the grid wraps in u.
+
+    Bottom: a circle or ellipse of radius R with an optional radial wave (an S-curve around the
+    ring); top: the same shape scaled (a cone or a flare), shifted, turned, at height H.
+    """
+    cols_min = 3
+    if tiny:
+        R = draw(st.floats(45.0, 62.0), label="radius mm")
+        rows = _tiny_count(draw, "rows")
+        cols = draw(st.sampled_from([3, 3, 4]), label="columns")
+    else:
+        R = draw(st.floats(45.0, 150.0), label="radius mm")
+        cols_min = max(3, math.ceil(2 * math.pi * R / MAX_CELL_MM))
+        cols_max = max(cols_min, math.floor(2 * math.pi * R / MIN_CELL_MM) // 2)
+        rows = draw(st.integers(1, 4), label="rows")
+        cols = draw(st.integers(cols_min, min(cols_max, cols_min + 6)), label="columns")
+    ch = draw(st.floats(MIN_CELL_MM, MAX_CELL_MM * 0.8), label="cell height mm")
+    H = ch * rows
+    ecc = draw(st.floats(0.8, 1.0), label="ellipse ratio")
+    wave_k = draw(st.sampled_from([0, 2, 3]), label="radial waves")
+    wave_a = draw(st.floats(0.0, 0.06), label="radial wave amplitude")
+    scale_t = draw(st.floats(0.8, 1.15), label="top scale")
+    turn_t = draw(st.floats(-0.15, 0.15), label="top turn")
+    off = (draw(st.floats(-0.08, 0.08), label="top shift x") * R,
+           draw(st.floats(-0.08, 0.08), label="top shift y") * R)
+    n = draw(st.integers(10, 16), label="points per curve")
+    origin = draw(st.sampled_from([(0.0, 0.0, 0.0), (300.0, -200.0, 15.0)]), label="origin")
+
+    def curve(scale, turn, z, dx, dy):
+        pts = []
+        for i in range(n):
+            phi = 2 * math.pi * i / n
+            r = R * scale * (1 + wave_a * math.sin(wave_k * phi))
+            x, y = r * math.cos(phi), ecc * r * math.sin(phi)
+            c, s = math.cos(turn), math.sin(turn)
+            pts.append([_r(x * c - y * s + dx + origin[0]), _r(x * s + y * c + dy + origin[1]),
+                        _r(z + origin[2])])
+        pts.append(list(pts[0]))                       # closed: the last point is the first
+        return pts
+
+    form = {"kind": "two-curves", "bottom": curve(1.0, 0.0, 0.0, 0.0, 0.0),
+            "top": curve(scale_t, turn_t, H, *off), "degree": 3}
+    return form, (rows, cols), "ring"
+
+
 FORMS = {
     "quad-corners": quad_corners_form,
     "quad-edges": quad_edges_form,
     "two-curves": two_curves_form,
     "surface-quadric": nurbs_quadric_form,
     "surface-bulged-wall": nurbs_bulged_wall_form,
+    "ring": ring_form,
 }
+
+# every printer profile of brickwork.design.printers except the metre-scale one, which has
+# its own strategy (designs(..., concrete=True): geometry scaled up, its tolerance and gap)
+DESKTOP_PRINTERS = ("zprinter-400", "zprinter-z510", "prusa-mk4", "bambu-x1c", "generic-fdm",
+                    "generic-resin")
+CONCRETE_PRINTER = "concrete-gantry"
+CONCRETE_SCALE = 12.0      # a 25-130 mm desktop cell becomes a 0.3-1.6 m concrete cell
 
 
 # ---------------------------------------------------------------------------
@@ -314,15 +379,31 @@ def _scale_form(form: dict, k: float) -> dict:
 
 
 @st.composite
-def designs(draw, form_strategy, tolerance=None):
-    """A whole raw design around a form; ``tolerance`` (mm) fixes the connector tolerance."""
-    form, (rows, cols), what = draw(form_strategy(), label="form")
-    units = draw(st.sampled_from(["mm", "in"]), label="units")
-    k = IN_MM if units == "in" else 1.0
-    thickness = draw(st.floats(6.0, 25.0), label="thickness mm")
+def designs(draw, form_strategy, tolerance=None, tiny=False, concrete=False, printers=None):
+    """A whole raw design around a form; ``tolerance`` (mm) fixes the connector tolerance.
+
+    ``tiny``: 1-3 rows and columns (the bulk suite). ``concrete``: the form scaled by
+    CONCRETE_SCALE for the concrete-gantry profile (3 m bed, 5 mm tolerance, 10 mm joint gap,
+    30 mm walls). ``printers``: profiles to sample (default: the two original ones).
+    """
+    form, (rows, cols), what = draw(form_strategy(tiny=tiny), label="form")
+    S = CONCRETE_SCALE if concrete else 1.0
+    if concrete:
+        form = _scale_form(form, 1.0 / S)
+        what = f"{what} concrete"
+    units = draw(st.sampled_from(["m", "mm"] if concrete else ["mm", "in"]), label="units")
+    k = {"in": IN_MM, "m": 1000.0}.get(units, 1.0)
+    # thin (6 mm) to thick (25 mm) units; concrete: 72-300 mm
+    thickness = draw(st.floats(6.0, 25.0), label="thickness mm") * S
     if tolerance is None:
-        # 0.01 mm or more here (after rounding): tolerance = 0 has its own test (see test_property_build.py)
-        tolerance = draw(st.floats(0.01, 0.5), label="tolerance mm")
+        if concrete:
+            # None: the profile's own 5 mm
+            tolerance = draw(st.sampled_from([None, 2.0, 5.0, 8.0]), label="tolerance mm")
+        elif printers is not None:
+            tolerance = draw(st.one_of(st.none(), st.floats(0.01, 0.5)), label="tolerance mm")
+        else:
+            # 0.01 mm or more here (after rounding): tolerance = 0 has its own test (see test_property_build.py)
+            tolerance = draw(st.floats(0.01, 0.5), label="tolerance mm")
     unit = {
         "thickness": _r(thickness / k, 6),
         "void": draw(st.booleans(), label="void"),
@@ -333,20 +414,24 @@ def designs(draw, form_strategy, tolerance=None):
         unit["flip"] = True
     min_wall = draw(st.sampled_from([None, None, 1.0, 1.2]), label="min wall")
     if min_wall is not None:
-        unit["min_wall"] = _r(min_wall / k, 6)
+        unit["min_wall"] = _r(min_wall * (25.0 if concrete else 1.0) / k, 6)
     grid = {"rows": rows, "columns": cols}
     if draw(st.integers(0, 3), label="spacing?") == 0:
         grid["spacing"] = "parameter"
     raw = {
         "name": f"property {what}",
         "units": units,
-        "output_units": draw(st.sampled_from(["mm", "mm", "in"]), label="output units"),
+        "output_units": draw(st.sampled_from(["m", "mm"] if concrete else ["mm", "mm", "in"]),
+                             label="output units"),
         "form": _scale_form(form, k),
         "grid": grid,
         "unit": unit,
-        "connectors": {"tolerance": _r(tolerance / k, 6)},
-        "printer": {"profile": draw(st.sampled_from(["generic-fdm", "zprinter-400"]), label="printer")},
+        "connectors": {} if tolerance is None else {"tolerance": _r(tolerance / k, 6)},
+        "printer": {"profile": CONCRETE_PRINTER if concrete else draw(
+            st.sampled_from(list(printers or ("generic-fdm", "zprinter-400"))), label="printer")},
     }
+    if not raw["connectors"]:
+        del raw["connectors"]
     return raw
 
 
@@ -369,8 +454,19 @@ class Outcome:
         return f"{head}\n{fails}{more}\n--- design TOML ---\n{self.toml}"
 
 
-def build_and_check(raw: dict, workdir: Path | None = None, workers: int = 1) -> Outcome:
-    """Write raw as TOML, load, build, check. Never raises for brickwork errors; returns an Outcome."""
+def no_deliverables() -> frozenset:
+    """Every deliverable writer's name (plates, rhino, glb, guide): the units and manifest only."""
+    from brickwork.deliverables import WRITERS
+
+    return frozenset(name for name, _ in WRITERS)
+
+
+def build_and_check(raw: dict, workdir: Path | None = None, workers: int = 1,
+                    skip: frozenset = frozenset()) -> Outcome:
+    """Write raw as TOML, load, build, check. Never raises for brickwork errors; returns an Outcome.
+
+    ``skip``: deliverables not to write (see no_deliverables); every check family of
+    run_check runs all the same (none of them reads a deliverable)."""
     import traceback
 
     from brickwork.design import load_design
@@ -389,7 +485,7 @@ def build_and_check(raw: dict, workdir: Path | None = None, workers: int = 1) ->
         try:
             design = load_design(path, {})
             phase = "build"
-            build(design, root / "out", workers=workers, progress=False)
+            build(design, root / "out", workers=workers, progress=False, skip=skip)
             phase = "run_check"
             report = run_check(root / "out")
         except DesignError as exc:

@@ -100,3 +100,107 @@ def test_workers_1_and_2_give_identical_files(tmp_path):
     assert "manifest.json" in t1 and len([p for p in t1 if p.endswith(".stl")]) == rows * cols
     differ = [p for p in t1 if not filecmp.cmp(tmp_path / "w1" / p, tmp_path / "w2" / p, shallow=False)]
     assert not differ, f"files differ between workers=1 and workers=2: {differ}"
+
+
+# ---------------------------------------------------------------------------
+# the bulk suite (issue 4: at least 500 generated designs in the normal test suite)
+# ---------------------------------------------------------------------------
+# Tiny grids (1-3 rows and columns), every desktop printer profile, the printer's own
+# tolerance or a drawn one, workers=1, no deliverables (plates, rhino, glb, guide): every
+# check family of run_check still runs on the units and the manifest. Each kind is split
+# into shards (separate test functions with their own seed in the CI profile) so that
+# pytest-xdist spreads them over the cores. conftest.py adds the "<kind>: ok" counts of
+# every worker and fails the session when the whole bulk suite ran in the CI profile with
+# fewer than BULK_MIN_OK designs built and checked (refusals do not count).
+
+import os
+import re
+
+import hypothesis
+from hypothesis import settings
+
+from property_designs import DESKTOP_PRINTERS, no_deliverables
+
+BULK_MIN_OK = 500
+# kind -> (shards, valid examples per shard in the CI profile); sum = 560 designs
+BULK = {
+    "quad-corners": (6, 22),
+    "quad-edges": (4, 22),
+    "two-curves": (6, 22),
+    "surface-bulged-wall": (5, 22),
+    "surface-quadric": (2, 20),
+    "ring": (2, 20),
+}
+BULK_SHARDS = sum(n for n, _ in BULK.values())
+
+# Failures already saved in tests/designs/ (strict xfail in test_regressions.py): a generated
+# design whose every check failure matches one of these is counted as "known failure" (it does
+# not count toward BULK_MIN_OK); any other failure fails the test.
+KNOWN_BULK_FAILURES = {
+    # fit-loose-quad-corners-01.toml: one tab side 3-4 % loose on small quads
+    "fit-loose": re.compile(r"^fit: \S+->\S+: (?:[abt][+-](?: \(entry side\))? [\d.]+ mm too loose(?:; )?)+"
+                            r" \(expected"),
+}
+
+
+def _bulk_check(raw, kind):
+    outcome = build_and_check(raw, skip=no_deliverables())
+    note(outcome.toml)
+    STATS["bulk tests: examples"] += 1
+    STATS[f"bulk {kind}: {outcome.kind}"] += 1
+    if outcome.kind == "rejected":
+        STATS[f"bulk {kind}: rejected by {outcome.error.key}"] += 1
+        assume(False)
+    if outcome.kind == "failed":
+        known = [name for name, rx in KNOWN_BULK_FAILURES.items()
+                 if outcome.failures and all(rx.match(f) for f in outcome.failures)]
+        if known:
+            STATS[f"bulk {kind}: known failure {known[0]}"] += 1
+            assume(False)
+    assert outcome.kind == "ok", outcome.message()
+    STATS["bulk: built and checked"] += 1
+
+
+def _bulk_test(kind, shard, examples):
+    strategy = designs(FORMS[kind], tiny=True, printers=DESKTOP_PRINTERS)
+
+    @given(raw=strategy)
+    def test(raw):
+        _bulk_check(raw, kind)
+
+    if os.environ.get("HYPOTHESIS_PROFILE", "ci") == "ci":
+        # derandomize would give every shard of a kind the same examples: one seed each
+        test = settings(max_examples=examples)(test)
+        test = hypothesis.seed(1000 * (1 + list(BULK).index(kind)) + shard)(test)
+    name = f"test_bulk_{kind.replace('-', '_')}_{shard:02d}"
+    test.__name__ = test.__qualname__ = name
+
+    def run():
+        STATS["bulk tests: run"] += 1
+        test()
+    run.__name__ = run.__qualname__ = name
+    run.__doc__ = f"{examples} tiny {kind} designs (shard {shard}) build and pass every check family."
+    return name, run
+
+
+for _kind, (_shards, _examples) in BULK.items():
+    for _shard in range(_shards):
+        _name, _fn = _bulk_test(_kind, _shard, _examples)
+        globals()[_name] = _fn
+
+
+CONCRETE_GAP = ("concrete-gantry designs (metre scale, joint_gap 10 mm): every joint fails, e.g. "
+                "'tabs: A1->A2: clearance 8 mm is too tight (tolerance 18 mm, accepted 17.46..18.54 mm)': "
+                "the check expects tolerance + joint_gap per side, brickwork/unit/ builds tolerance only "
+                "(joint_gap is not used there); saved as tests/designs/joint-gap-concrete-quad-corners-01.toml")
+
+
+@pytest.mark.xfail(strict=True, reason=CONCRETE_GAP)
+@given(raw=designs(FORMS["quad-corners"], tiny=True, concrete=True))
+@settings(max_examples=10)
+def test_bulk_concrete_quads_build_and_check(raw):
+    outcome = build_and_check(raw, skip=no_deliverables())
+    note(outcome.toml)
+    STATS[f"bulk concrete: {outcome.kind}"] += 1
+    assume(outcome.kind != "rejected")
+    assert outcome.kind == "ok", outcome.message()

@@ -16,7 +16,13 @@ from property_designs import build_and_check
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
-KNOWN_FAILURES: dict[str, str] = {}
+KNOWN_FAILURES: dict[str, str] = {
+    "fit-loose-t-side-quad-corners-01.toml":
+        "fit: A1->B1: t+ 0.2592 mm too loose (expected 0.25 mm, accepted 0.2425..0.2575 mm)",
+    "joint-gap-concrete-quad-corners-01.toml":
+        "tabs: A1->B1: clearance 5 mm is too tight (tolerance 15 mm, accepted 14.55..15.45 mm): "
+        "the concrete profile's joint_gap (10 mm) is not built by brickwork/unit/",
+}
 
 
 def _cases():

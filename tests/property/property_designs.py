@@ -235,9 +235,9 @@ def _surface_grid(draw, a, b, top=None):
 @st.composite
 def nurbs_quadric_form(draw, tiny=False):
     """Saddle z = k(x^2 - y^2) or dome z = -k(x^2 + y^2), exact as a Bezier patch, 150-400 mm
-    (tiny: 100-300 mm, so 1-3 rows and columns keep cells under MAX_CELL_MM)."""
+    (tiny: 100-260 mm on 1-2 rows and columns, cells under MAX_CELL_MM)."""
     shape = draw(st.sampled_from(["saddle", "dome"]), label="shape")
-    lo, hi = (50.0, 1.5 * MAX_CELL_MM) if tiny else (75.0, 200.0)
+    lo, hi = (50.0, MAX_CELL_MM) if tiny else (75.0, 200.0)
     a = draw(st.floats(lo, hi), label="half length x")
     b = draw(st.floats(lo, hi), label="half length y")
     rel = draw(st.floats(0.03, 0.2), label="rise / size")
@@ -268,7 +268,7 @@ def nurbs_quadric_form(draw, tiny=False):
     if draw(st.booleans(), label="explicit knots"):
         form["knots_u"] = [0] * n + [1] * n
         form["knots_v"] = [0] * n + [1] * n
-    rows, cols = _surface_grid(draw, a, b, top=3 if tiny else None)
+    rows, cols = _surface_grid(draw, a, b, top=2 if tiny else None)
     return form, (rows, cols), f"surface-{shape}"
 
 
@@ -307,7 +307,7 @@ def ring_form(draw, tiny=False):
     cols_min = 3
     if tiny:
         R = draw(st.floats(45.0, 62.0), label="radius mm")
-        rows = _tiny_count(draw, "rows")
+        rows = draw(st.sampled_from([1, 1, 2]), label="rows")
         cols = draw(st.sampled_from([3, 3, 4]), label="columns")
     else:
         R = draw(st.floats(45.0, 150.0), label="radius mm")

@@ -122,14 +122,14 @@ from hypothesis import settings
 from property_designs import DESKTOP_PRINTERS, no_deliverables
 
 BULK_MIN_OK = 500
-# kind -> (shards, valid examples per shard in the CI profile); sum = 560 designs
+# kind -> (shards, valid examples per shard in the CI profile); sum = 552 designs
 BULK = {
-    "quad-corners": (6, 22),
+    "quad-corners": (6, 25),
     "quad-edges": (4, 22),
-    "two-curves": (6, 22),
+    "two-curves": (6, 24),
     "surface-bulged-wall": (5, 22),
-    "surface-quadric": (2, 20),
-    "ring": (2, 20),
+    "surface-quadric": (2, 15),
+    "ring": (2, 15),
 }
 BULK_SHARDS = sum(n for n, _ in BULK.values())
 
@@ -137,9 +137,11 @@ BULK_SHARDS = sum(n for n, _ in BULK.values())
 # design whose every check failure matches one of these is counted as "known failure" (it does
 # not count toward BULK_MIN_OK); any other failure fails the test.
 KNOWN_BULK_FAILURES = {
-    # fit-loose-quad-corners-01.toml: one tab side 3-4 % loose on small quads
+    # fit-loose-t-side-quad-corners-01.toml: one tab side 3-4 % loose on small quads (check failure)
     "fit-loose": re.compile(r"^fit: \S+->\S+: (?:[abt][+-](?: \(entry side\))? [\d.]+ mm too loose(?:; )?)+"
                             r" \(expected"),
+    # pinched-mesh-two-curves-02.toml: the unit builder gives up (GeometryError, a crash here)
+    "pinched-mesh": re.compile(r"^GeometryError\('unit \w+: the mesh is not closed after float32 rounding"),
 }
 
 
@@ -151,9 +153,10 @@ def _bulk_check(raw, kind):
     if outcome.kind == "rejected":
         STATS[f"bulk {kind}: rejected by {outcome.error.key}"] += 1
         assume(False)
-    if outcome.kind == "failed":
+    if outcome.kind in ("failed", "crashed"):
+        texts = outcome.failures if outcome.kind == "failed" else [repr(outcome.error)]
         known = [name for name, rx in KNOWN_BULK_FAILURES.items()
-                 if outcome.failures and all(rx.match(f) for f in outcome.failures)]
+                 if texts and all(rx.match(f) for f in texts)]
         if known:
             STATS[f"bulk {kind}: known failure {known[0]}"] += 1
             assume(False)

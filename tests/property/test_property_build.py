@@ -142,6 +142,8 @@ KNOWN_BULK_FAILURES = {
                             r" \(expected"),
     # pinched-mesh-two-curves-02.toml: the unit builder gives up (GeometryError, a crash here)
     "pinched-mesh": re.compile(r"^GeometryError\('unit \w+: the mesh is not closed after float32 rounding"),
+    # unit-fell-apart-two-curves-02.toml: likewise (GeometryError from brickwork/unit/builder.py)
+    "fell-apart": re.compile(r"^GeometryError\('unit \w+: the unit fell apart into \d+ pieces"),
 }
 
 

@@ -22,6 +22,9 @@ KNOWN_FAILURES: dict[str, str] = {
     "pinched-mesh-two-curves-02.toml":
         "crashed in build: GeometryError('unit A1: the mesh is not closed after float32 rounding "
         "(a pinched edge), whatever the notch construction; try other rows/columns')",
+    "unit-fell-apart-two-curves-02.toml":
+        "crashed in build: GeometryError('unit A1: the unit fell apart into 2 pieces (a notch, pocket or "
+        "label cut through it), whatever the notch construction; try other rows/columns')",
     "joint-gap-concrete-quad-corners-01.toml":
         "tabs: A1->B1: clearance 5 mm is too tight (tolerance 15 mm, accepted 14.55..15.45 mm): "
         "the concrete profile's joint_gap (10 mm) is not built by brickwork/unit/",

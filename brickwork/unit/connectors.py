@@ -388,7 +388,10 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 
     tab = tab_lattice(target)
     planes = _section_planes(tab, sweep)
-    if planes is None and target > fine:      # not planar after all: dense sections
+    # dense sections after all when the joint is not planar, or when the coarse
+    # sections leave twisted faces: the grown faces clear every triangle plane a
+    # twisted quad can have, which leaves the clearance that much looser
+    if target > fine and (planes is None or _twist(tab) > _MAX_TWIST * tol):
         tab = tab_lattice(fine)
         planes = _section_planes(tab, sweep)
     if planes is not None:
@@ -404,6 +407,20 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 # a planar sweep needs the insertion path well across the edge: |cos| of the
 # angle between the sweep and the edge tangent at most this, at every section
 _PLANAR_MAX_COS = 0.7
+
+
+_MAX_TWIST = 0.15   # x tolerance: the most a coarse section's quads may depart from planar
+
+
+def _twist(tab) -> float:
+    """Largest departure from planar (mm) of the quads of a tab's end and thickness faces."""
+    quads = [np.stack([tab[:-1, 1, 0], tab[1:, 1, 0], tab[1:, 1, 1], tab[:-1, 1, 1]], axis=1)]
+    for k in (0, 1):
+        quads.append(np.stack([tab[:-1, 0, k], tab[1:, 0, k], tab[1:, 1, k], tab[:-1, 1, k]], axis=1))
+    q = np.concatenate(quads)
+    n = cross(q[:, 2] - q[:, 0], q[:, 3] - q[:, 1])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return float(np.abs(np.einsum("ij,ij->i", q[:, 1] - q[:, 0], n)).max())
 
 
 def _section_planes(tab, sweep):

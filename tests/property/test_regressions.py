@@ -17,8 +17,6 @@ DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
 KNOWN_FAILURES: dict[str, str] = {
-    "fit-loose-t-side-quad-corners-01.toml":
-        "fit: A1->B1: t+ 0.2592 mm too loose (expected 0.25 mm, accepted 0.2425..0.2575 mm)",
     "pinched-mesh-two-curves-02.toml":
         "crashed in build: GeometryError('unit A1: the mesh is not closed after float32 rounding "
         "(a pinched edge), whatever the notch construction; try other rows/columns')",

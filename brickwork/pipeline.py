@@ -416,8 +416,12 @@ def _neighbours(model, row, col):
 
 def build(design, out_dir, workers: int | None = None, progress: bool = False,
           skip: frozenset = frozenset(), verify: bool = False,
-          max_seconds: float | None = None) -> BuildReport:
+          max_seconds: float | None = None, scheduler=None) -> BuildReport:
     """Build every unit of ``design`` into ``out_dir`` (see module docstring).
+
+    ``scheduler`` (issue 5): ``"tcp://HOST:PORT"`` runs the tiles of units on that Dask
+    cluster, ``"local"`` on a ``LocalCluster`` of ``workers`` processes
+    (``brickwork.scale.dask``); None: local worker processes.
 
     ``skip`` names deliverables (``brickwork.deliverables.WRITERS``) not to write.
     ``verify``: run ``brickwork check`` on the temporary folder before the swap and
@@ -452,8 +456,20 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
     notes += model.__dict__.get("_notes", [])
     g = model.grid
     cells = [(r, c) for r in range(g.rows) for c in range(g.columns)]
-    _refuse_too_long(len(cells), workers, verify, max_seconds)      # issue 4: limits
-    tmp = _prepare(Path(out_dir))
+    # --- Dask cluster (issue 5): connected before anything is written ---
+    session = None
+    if scheduler is not None:
+        from .scale.dask import DaskSession
+
+        session = DaskSession(scheduler, workers)
+    try:
+        _refuse_too_long(len(cells), session.threads if session else workers, verify, max_seconds)
+        tmp = _prepare(Path(out_dir))
+    except BaseException:
+        if session is not None:
+            session.close()
+        raise
+    # --- end Dask cluster ---
     try:
         batches = [(str(tmp / "units"), tile) for tile in _tiles(g.rows, g.columns)]
         workers = workers or os.cpu_count() or 1
@@ -468,7 +484,13 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         lines = tmp / ".units.jsonl"   # manifest entries, streamed to disk in placement order
         try:
             # --- worker pool (issue 4): a dead worker or the time limit stops the build ---
-            results = _results(batches, workers, start + max_seconds if max_seconds else None, max_seconds)
+            deadline = start + max_seconds if max_seconds else None
+            if session is not None:     # issue 5: the generator owns the session and closes it
+                from .scale.dask import results_on_dask
+
+                results = results_on_dask(batches, model, session, deadline, max_seconds)
+            else:
+                results = _results(batches, workers, deadline, max_seconds)
             # --- end worker pool ---
             pending = {}
             with open(lines, "w", encoding="utf-8") as fh:
@@ -507,6 +529,8 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         _swap(tmp, Path(out_dir))
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        if session is not None:         # issue 5: closing twice is harmless
+            session.close()
         raise
     counts = {t: n for t, n in acc.counts.items() if n}
     volume_mm3 = acc.totals["volume"] * factor(design.output_units) ** 3

@@ -20,8 +20,8 @@ fi
 stamp="$venv/.brickwork-installed"
 if [ ! -f "$stamp" ] || [ "$here/pyproject.toml" -nt "$stamp" ]; then
   "$venv/bin/python" -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-  "$venv/bin/python" -m pip install -q -e "$here[test]" 2>&1 | grep -v -i "warning" || true
-  "$venv/bin/python" -c "import brickwork, manifold3d, trimesh, rhino3dm, hypothesis, pytest, lib3mf" \
+  "$venv/bin/python" -m pip install -q -e "$here[test,dask]" 2>&1 | grep -v -i "warning" || true
+  "$venv/bin/python" -c "import brickwork, manifold3d, trimesh, rhino3dm, hypothesis, pytest, lib3mf, distributed" \
     || { echo "brickwork: installing the dependencies failed" >&2; exit 1; }
   touch "$stamp"
 fi

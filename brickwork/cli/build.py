@@ -73,6 +73,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="longest build allowed (default 3600; 0: no limit); longer jobs are refused or stopped")
     p.add_argument("--no-verify", action="store_true",
                    help="do not run 'brickwork check' on the units before putting them in place")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="build the units on a Dask cluster: tcp://HOST:PORT of its scheduler, or 'local' "
+                        "for a LocalCluster of --workers processes (needs: pip install brickwork[dask])")
     p.set_defaults(run=run)
     return p
 
@@ -92,12 +95,14 @@ def default_out_dir(design) -> Path:
 
 
 def pipeline_build(design, out_dir: Path, workers, progress: bool, verify: bool = False,
-                   max_seconds: float | None = None):
+                   max_seconds: float | None = None, scheduler: str | None = None):
     """Call ``brickwork.pipeline.build`` (imported here, lazily; tests patch this or the module)."""
     pipeline = importlib.import_module("brickwork.pipeline")
     extra = {"verify": True} if verify else {}
     if max_seconds is not None:
         extra["max_seconds"] = max_seconds
+    if scheduler is not None:
+        extra["scheduler"] = scheduler
     return pipeline.build(design, out_dir, workers=workers, progress=progress, **extra)
 
 
@@ -149,7 +154,8 @@ def run(args) -> int:
     progress = (not args.no_progress) and sys.stderr.isatty()
     verify = not getattr(args, "no_verify", False)
     report = pipeline_build(design, out_dir, workers=args.workers, progress=progress, verify=verify,
-                            max_seconds=getattr(args, "max_seconds", None))
+                            max_seconds=getattr(args, "max_seconds", None),
+                            scheduler=getattr(args, "scheduler", None))
     for line in summary(design, report):
         print(line)
     if verify:

@@ -93,13 +93,14 @@ class DaskSession:
             if scheduler == "local":
                 n = max(1, workers or os.cpu_count() or 1)
                 self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                        dashboard_address=None)
+                                                        dashboard_address=":0")
                 self.client = distributed.Client(self.cluster)
             else:
                 if "://" not in scheduler or scheduler.startswith(("http://", "https://")):
                     raise DesignError(KEY, f"{scheduler!r} is not a Dask scheduler address: expected "
                                            "tcp://HOST:PORT (or tls://..., or 'local' for a LocalCluster)")
-                self.client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+                extra = {} if timeout is None else {"timeout": timeout}     # else distributed.comm.timeouts.connect
+                self.client = distributed.Client(scheduler, set_as_default=False, **extra)
         except DesignError:
             self.close()
             raise

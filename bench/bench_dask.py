@@ -7,7 +7,9 @@ thread each), and, for reference, with the local process pool of the same size;
 prints wall seconds and units per second side by side, the 2-worker / 1-worker
 ratio, and the Dask / pool ratio (the cost of shipping STL bytes back).
 The cluster's start-up is timed apart and not counted in units/s: a real
-cluster is started once for many builds. No ``brickwork check`` (verify) runs.
+cluster is started once for many builds. Like ``bench_build.py``, units and manifest
+only (``--deliverables`` adds plates, .3dm, GLB and guide, which the building process
+writes itself); no ``brickwork check`` (verify) runs.
 
 Usage::
 
@@ -43,11 +45,13 @@ def _design(units: int, tmp: Path):
     return load_design(path, {"max_units": max(units, 1)})
 
 
-def _timed_build(design, out: Path, **kw) -> float:
+def _timed_build(design, out: Path, deliverables: bool, **kw) -> float:
+    from brickwork.deliverables import WRITERS
     from brickwork.pipeline import build
 
+    skip = frozenset() if deliverables else frozenset(n for n, _ in WRITERS)
     t = time.perf_counter()
-    report = build(design, out, max_seconds=0, **kw)
+    report = build(design, out, max_seconds=0, skip=skip, **kw)
     dt = time.perf_counter() - t
     assert report.units == design.grid.rows * design.grid.columns
     shutil.rmtree(out)
@@ -60,6 +64,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", default="1,2", help="comma-separated LocalCluster sizes")
     ap.add_argument("--scheduler", help="an existing cluster's tcp://HOST:PORT instead of LocalClusters")
     ap.add_argument("--no-pool", action="store_true", help="skip the local process pool reference builds")
+    ap.add_argument("--deliverables", action="store_true",
+                    help="also write plates, .3dm, GLB and guide (written locally, not on the cluster)")
     args = ap.parse_args(argv)
 
     import distributed
@@ -73,7 +79,7 @@ def main(argv=None) -> int:
         if args.scheduler:
             with distributed.Client(args.scheduler, set_as_default=False) as c:
                 threads = sum(c.nthreads().values())
-            dt = _timed_build(design, tmp / "out", scheduler=args.scheduler)
+            dt = _timed_build(design, tmp / "out", args.deliverables, scheduler=args.scheduler)
             rows.append((f"{args.scheduler} ({threads} threads)", None, dt, None))
         else:
             for w in (int(x) for x in args.workers.split(",")):
@@ -82,10 +88,10 @@ def main(argv=None) -> int:
                                                    dashboard_address=":0", silence_logs=40)
                 start = time.perf_counter() - t
                 try:
-                    dt = _timed_build(design, tmp / "out", scheduler=cluster.scheduler_address)
+                    dt = _timed_build(design, tmp / "out", args.deliverables, scheduler=cluster.scheduler_address)
                 finally:
                     cluster.close()
-                pool = None if args.no_pool else _timed_build(design, tmp / "out", workers=w)
+                pool = None if args.no_pool else _timed_build(design, tmp / "out", args.deliverables, workers=w)
                 rows.append((f"LocalCluster {w} worker(s)", start, dt, pool))
         print(f"{'':28s} {'start s':>8s} {'dask s':>8s} {'dask u/s':>9s} {'pool s':>8s} {'pool u/s':>9s} "
               f"{'dask/pool':>9s}")

@@ -371,6 +371,16 @@ def joint(model, side: str, row: int, col: int) -> Joint:
             d2 = pts[k0 + 1:k1 + 2] - 2 * pts[k0:k1 + 1] + pts[k0 - 1:k1]
             acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
             na = max(na, int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS)))
+        tab = sections(na)
+        # twisted faces (a twisted quad wall, even with straight edges): more sections
+        # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
+        # a quad shrinks with its length along the edge)
+        tw = _twist(tab)
+        if tw > _MAX_TWIST * tol and na < MAX_SECTIONS:
+            tab = sections(int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol)))))
+        return tab
+
+    def sections(na):
         a = np.linspace(a0, a1, na + 1)
         A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
         u, v = uv(A, np.full_like(A, bk))
@@ -388,10 +398,7 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 
     tab = tab_lattice(target)
     planes = _section_planes(tab, sweep)
-    # dense sections after all when the joint is not planar, or when the coarse
-    # sections leave twisted faces: the grown faces clear every triangle plane a
-    # twisted quad can have, which leaves the clearance that much looser
-    if target > fine and (planes is None or _twist(tab) > _MAX_TWIST * tol):
+    if target > fine and planes is None:      # not planar after all: dense sections
         tab = tab_lattice(fine)
         planes = _section_planes(tab, sweep)
     if planes is not None:
@@ -409,7 +416,10 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 _PLANAR_MAX_COS = 0.7
 
 
-_MAX_TWIST = 0.15   # x tolerance: the most a coarse section's quads may depart from planar
+# x tolerance: the most a tab's quads may depart from planar (the grown faces clear every
+# triangle plane a twisted quad can have, which leaves the clearance looser by about a
+# tenth of the twist)
+_MAX_TWIST = 0.2
 
 
 def _twist(tab) -> float:

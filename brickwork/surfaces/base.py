@@ -17,7 +17,7 @@ import numpy as np
 _H = 1e-6
 
 
-def _cross(a, b):
+def cross(a, b):
     """np.cross over the last axis, without its axis shuffling (much faster on small arrays)."""
     return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
                      a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
@@ -73,7 +73,7 @@ class Surface:
     def frame(self, u, v):
         """(S, Su, Sv, N) with N the unit normal Su x Sv / |Su x Sv|."""
         s, su, sv = self.derivatives(u, v)
-        n = _cross(su, sv)
+        n = cross(su, sv)
         length = np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
         n = n / np.where(length > 0, length, 1.0)
         return s, su, sv, n

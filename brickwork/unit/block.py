@@ -15,6 +15,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..surfaces.base import cross
+
 # face tags, in the order faces are emitted
 A_MIN, A_MAX, B_MIN, B_MAX, C_MIN, C_MAX = range(6)
 
@@ -30,13 +32,6 @@ def _grid_tris(idx: np.ndarray, flip: bool) -> np.ndarray:
     else:
         t = np.stack([np.stack([p00, p11, p10], 1), np.stack([p00, p01, p11], 1)], 1)
     return t.reshape(-1, 3)
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.cross over the last axis without its axis shuffling (10x faster on small arrays)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:

@@ -252,7 +252,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         tab_volume += signed_volume(tv, tf) * protrusion(model) / (protrusion(model) + tab_root(model))
 
     cuts = []
-    received = []   # tabs of the neighbours that this unit's notches receive
+    received = []   # neighbours' joints whose notch here is joined from pieces (verified below)
     has = {"left": False, "right": bool(any(s == "right" for s, _ in tabs)),
            "bottom": False, "top": bool(any(s == "top" for s, _ in tabs))}
     pieces = []     # convex pieces of lengthwise sweeps, to be joined
@@ -275,8 +275,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     # Removed volumes of the pocket and the label come from their own shapes,
     # the notches' from the balance.
     solid = Manifold.batch_boolean(adds, OpType.Add) if len(adds) > 1 else body
-    subs = []
-    subs += cuts
+    subs = list(cuts)
     if pieces and merge and len(pieces) > 1:
         # Merge the notch pieces first and drop the hair-thin edges where nearly
         # coplanar pieces cross (moving the notch surface by < 1e-3 mm, 0.3 % of

@@ -247,7 +247,7 @@ def _grown(tab, tol, planes=None):
         cands = _face_candidates(tab, M)
         for _ in range(3):
             grew = False
-            for k, (normals, mask) in enumerate(cands):
+            for k, normals, mask in cands:
                 dots = np.einsum("...ki,...i->...k", normals, delta)
                 least = np.min(np.where(np.isnan(dots), np.inf, dots), axis=-1)
                 short = np.where(mask & np.isfinite(least), tol - least, 0.0)
@@ -282,25 +282,23 @@ def _corner_normals(F: np.ndarray) -> np.ndarray:
 
 
 def _face_candidates(tab: np.ndarray, M: np.ndarray):
-    """Per row k of :func:`_grown`'s system ``M`` (a, b, t): the normals of the
-    triangles of that face around each vertex, (A, 2, 2, 12, 3), oriented like
-    the row's mean outward normal ``M[..., k, :]``, and a mask of the vertices
-    where that face is grown (b: the end; t: all; a: none, since the sections
-    of a planar joint are planar)."""
-    A = tab.shape[0]
-    nan = np.full(tab.shape[:3] + (12, 3), np.nan)
-    ca = nan.copy()      # the end faces lie in their section planes: flat, nothing to add
-    cb = nan.copy()
+    """For the rows k of :func:`_grown`'s system ``M`` that grow a face of a planar
+    joint's tab, ``(k, normals, mask)``: the normals of that face's triangles around
+    each vertex, (A, 2, 2, 12, 3), oriented like the row's mean outward normal
+    ``M[..., k, :]``, and the vertices where that face is grown (row 1, the end face:
+    the end level; row 2, the thickness faces: all). Row 0 has none: the end faces of
+    a planar joint lie in their (flat) section planes."""
+    cb = np.full(tab.shape[:3] + (12, 3), np.nan)
     cb[:, 1] = _corner_normals(tab[:, 1])
-    ct = nan.copy()
+    ct = np.full_like(cb, np.nan)
     for k in (0, 1):
         ct[:, :, k] = _corner_normals(tab[:, :, k])
-    masks = [np.zeros(tab.shape[:3], bool), np.zeros(tab.shape[:3], bool), np.ones(tab.shape[:3], bool)]
-    masks[1][:, 1] = True
+    mb = np.zeros(tab.shape[:3], bool)
+    mb[:, 1] = True
     out = []
-    for k, c in enumerate((ca, cb, ct)):
+    for k, c, mask in ((1, cb, mb), (2, ct, np.ones(tab.shape[:3], bool))):
         sgn = np.sign(np.einsum("...ki,...i->...k", c, M[..., k, :]))
-        out.append((c * sgn[..., None], masks[k]))
+        out.append((k, c * sgn[..., None], mask))
     return out
 
 

@@ -49,6 +49,9 @@ class Model:
             n[-1] = n[0]
         self.inner = s
         self.outer = s + self.sign * self.thickness * n
+        # mortar joint / print oversize: each unit gives up half of it on every side it
+        # shares with a neighbour, so the assembly keeps its design size
+        self.joint_gap = float(getattr(design.printer, "joint_gap", 0.0) or 0.0)
 
     @classmethod
     def from_design(cls, design) -> "Model":
@@ -88,11 +91,60 @@ class Model:
         return row * self.grid.columns + col
 
     def cell_lattice(self, row: int, col: int) -> np.ndarray:
-        """(m+1, n+1, 2, 3) lattice points of a cell: u, v, t in {0, thickness}."""
+        """(m+1, n+1, 2, 3) lattice points of a cell: u, v, t in {0, thickness}.
+
+        With a ``joint_gap`` the cell is inset by half the gap on every side that
+        has a neighbour (see :meth:`_inset_lattice`); free edges keep the design's.
+        """
+        if self.joint_gap > 0.0:
+            cache = self.__dict__.setdefault("_inset_lattices", {})
+            lat = cache.get((row, col))
+            if lat is None:
+                lat = cache[(row, col)] = self._inset_lattice(row, col)
+            return lat
         g = self.grid
         i0, i1 = g.col_index[col], g.col_index[col + 1]
         j0, j1 = g.row_index[row], g.row_index[row + 1]
         return np.stack([self.inner[i0:i1 + 1, j0:j1 + 1], self.outer[i0:i1 + 1, j0:j1 + 1]], axis=2)
+
+    def _inset_lattice(self, row: int, col: int) -> np.ndarray:
+        """The cell's lattice with each interface side moved into the cell by joint_gap / 2.
+
+        A side u = u0 moves to u0 + h |grad u| at every lattice point of it, front and
+        back separately (|grad u| at depth t is the parameter step per millimetre
+        across u faces, :meth:`Shell.gradient_norms`), so the side lies h mm inside the
+        design's (to first order) at both faces; the interior lattice lines are spread
+        linearly between the moved sides. Neighbours thus face each other across the
+        whole gap, and a free edge stays where the design puts it.
+        """
+        g = self.grid
+        h = 0.5 * self.joint_gap
+        i0, i1 = g.col_index[col], g.col_index[col + 1]
+        j0, j1 = g.row_index[row], g.row_index[row + 1]
+        u = np.asarray(g.lattice_u[i0:i1 + 1], float)
+        v = np.asarray(g.lattice_v[j0:j1 + 1], float)
+        U, V, T = np.meshgrid(u, v, np.array([0.0, self.thickness]), indexing="ij")
+        gu, gv = self.shell.gradient_norms(U, V, T)
+        has = {s: self.neighbour(row, col, s) is not None for s in ("left", "right", "below", "above")}
+        dl = h * gu[0] if has["left"] else np.zeros_like(gu[0])        # (n+1, 2)
+        dr = h * gu[-1] if has["right"] else np.zeros_like(gu[-1])
+        db = h * gv[:, 0] if has["below"] else np.zeros_like(gv[:, 0])  # (m+1, 2)
+        dt = h * gv[:, -1] if has["above"] else np.zeros_like(gv[:, -1])
+        su = ((u - u[0]) / (u[-1] - u[0]))[:, None, None]
+        sv = ((v - v[0]) / (v[-1] - v[0]))[None, :, None]
+        lo_u, hi_u = u[0] + dl[None], u[-1] - dr[None]
+        lo_v, hi_v = v[0] + db[:, None], v[-1] - dt[:, None]
+        Ui = lo_u + su * (hi_u - lo_u)
+        Vi = lo_v + sv * (hi_v - lo_v)
+        if not (np.isfinite(Ui).all() and np.isfinite(Vi).all()) or (hi_u <= lo_u).any() or (hi_v <= lo_v).any():
+            from .errors import DesignError
+            from .typology import unit_id
+
+            raise DesignError(
+                "printer.joint_gap",
+                f"{self.joint_gap:g} mm leaves no room in unit {unit_id(row, col)}: the gap is as wide as "
+                "the unit or the surface is degenerate there; use a smaller joint_gap or fewer rows/columns")
+        return self.shell.points(Ui, Vi, T)
 
     def cell_mesh(self, row: int, col: int):
         """Nominal cell body (no connectors): (vertices (n,3) float64 mm, faces (m,3) int64)."""

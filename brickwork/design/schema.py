@@ -8,6 +8,8 @@ Lengths are converted to millimetres with the file's ``units``; weights
 
 from __future__ import annotations
 
+import dataclasses
+
 import difflib
 import math
 import re
@@ -552,13 +554,18 @@ def design_from_raw(raw: dict, source: Path | None = None, overrides: dict | Non
 
     # connectors
     c = _section(raw, "connectors")
-    _check_keys(c, _SECTION_KEYS["connectors"], "connectors")
+    _check_keys(c, _SECTION_KEYS["connectors"] + ("joint_gap",), "connectors")   # joint_gap: into printer
     if "tolerance" in c:
         tolerance = L.length(c["tolerance"], "connectors.tolerance")
         if tolerance < 0:
             raise DesignError("connectors.tolerance", f"must be 0 or more, got {tolerance / f:g} {units}")
     else:
         tolerance = printer.tolerance
+    if "joint_gap" in c:        # the design's own mortar joint, instead of the profile's
+        gap = L.length(c["joint_gap"], "connectors.joint_gap")
+        if gap < 0:
+            raise DesignError("connectors.joint_gap", f"must be 0 or more, got {gap / f:g} {units}")
+        printer = dataclasses.replace(printer, joint_gap=gap)
     connectors = ConnectorSpec(
         tolerance=tolerance,
         protrusion=_fraction(c["protrusion"], "connectors.protrusion") if "protrusion" in c
@@ -569,12 +576,13 @@ def design_from_raw(raw: dict, source: Path | None = None, overrides: dict | Non
 
     design = Design(name=name, units=units, output_units=output_units, form=form, grid=grid, unit=unit,
                     connectors=connectors, printer=printer, source=source)
-    _check_numbers(design)
+    _check_numbers(design, "connectors.joint_gap" if "joint_gap" in c else "printer.joint_gap")
     return design
 
 
-def _check_numbers(d: Design) -> None:
-    """Thickness / tolerance / depth combinations that need no geometry."""
+def _check_numbers(d: Design, gap_key: str = "printer.joint_gap") -> None:
+    """Thickness / tolerance / depth combinations that need no geometry (``gap_key``: where
+    the joint gap was set, for the message)."""
     t, tol, units = d.unit.thickness, d.connectors.tolerance, d.units
     skin = t * (1.0 - d.connectors.depth) / 2.0       # material beside the tab, each side
     min_wall = d.unit.min_wall
@@ -593,6 +601,13 @@ def _check_numbers(d: Design) -> None:
         raise DesignError("connectors.tolerance",
                           f"{_fmt(tol, units)} is too large for thickness {_fmt(t, units)}: the notch would cut "
                           f"through the skin; it must be below {_fmt(limit, units)} ({why})")
+    gap = d.printer.joint_gap          # the notch reaches tolerance + gap / 2 beyond the design tab
+    if gap > 0 and tol + 0.5 * gap >= skin - min_wall:
+        raise DesignError(gap_key,
+                          f"{_fmt(gap, units)} is too wide for thickness {_fmt(t, units)} with tolerance "
+                          f"{_fmt(tol, units)}: the notch, grown by the tolerance and half the gap, would leave "
+                          f"less than min_wall {_fmt(min_wall, units)} of skin; tolerance + joint_gap / 2 must be "
+                          f"below {_fmt(skin - min_wall, units)} (thickness x (1 - depth) / 2 - min_wall)")
     wall = d.min_wall
     if d.unit.void and t * (1.0 - d.unit.void_depth) < wall:
         raise DesignError("unit.void_depth",

@@ -21,6 +21,12 @@ receiver during assembly:
 - receiver placed before the owner (the closing unit of a ring): the tab
   arrives along the owner's ``d``, so the notch is ``grown tab - s d``.
 
+With a joint gap g (a mortar joint) every unit's shared sides are set back by
+g / 2 (:meth:`Model.cell_lattice`), the tab is the design's shrunk by g / 2 on
+every face but the root (rooted the overcut past the set-back side), and the
+joint's clearance is ``tolerance + g``: the notch is the design's tab grown by
+``tolerance + g / 2``, and the gap runs round the tab as it does between the faces.
+
 The sweep is the union of the convex hulls of consecutive sections and their
 translates; sections are dense enough that the hull adds less than 2 % of the
 tolerance.
@@ -69,7 +75,8 @@ def connector_sizes(model):
         return cached
     d = model.design
     T = model.thickness
-    tol = d.connectors.tolerance
+    gap = joint_gap(model)
+    tol = d.connectors.tolerance + 0.5 * gap     # the notch's reach beyond the design tab
     wall = d.min_wall
     span = d.connectors.span
     L, H = cell_sizes(model)
@@ -80,15 +87,17 @@ def connector_sizes(model):
     limits = {"wanted": wanted}
     if model.grid.columns > 1 and model.grid.rows > 1:
         limits["groove beside the notch below"] = side * L - 2 * tol - wall
-    limits["across the unit"] = min(L, H) - tol - root - wall
+    limits["across the unit"] = min(L, H) - tol - root - wall - 0.5 * gap
     p = min(limits.values())
-    floor = 0.1 * T
+    floor = 0.1 * T + gap       # the tab must still enter the receiver 0.1 x thickness past the gap
     if p < floor:
+        with_gap = f", joint gap {gap:.3g} mm" if gap else ""
         raise DesignError(
-            "grid",
+            "printer.joint_gap" if gap and p >= 0.1 * T else "grid",
             f"the smallest unit ({L:.1f} x {H:.1f} mm) leaves tabs only {max(p, 0):.2f} mm long "
-            f"(at least {floor:.2f} mm = 0.1 x thickness needed, with tolerance {tol:.3f} mm and "
-            f"min wall {wall:.2f} mm); use fewer rows/columns or a thinner unit",
+            f"(at least {floor:.2f} mm = 0.1 x thickness{' + joint gap' if gap else ''} needed, with "
+            f"tolerance {d.connectors.tolerance:.3f} mm{with_gap} and min wall {wall:.2f} mm); use fewer "
+            f"rows/columns or a thinner unit{' or a smaller joint_gap' if gap else ''}",
         )
     model.__dict__["_connector_sizes"] = (p, root)
     if p < wanted - 1e-9:
@@ -96,6 +105,14 @@ def connector_sizes(model):
             f"tab protrusion reduced from {wanted:.2f} mm to {p:.2f} mm to fit the smallest unit "
             f"({L:.1f} x {H:.1f} mm)")
     return p, root
+
+
+def joint_gap(model) -> float:
+    """Gap between neighbouring units' interface faces (mm); each unit's side is set back
+    by half of it (:meth:`Model.cell_lattice`). Around a tab the gap is kept too: the tab
+    is the design's shrunk by half the gap, the notch the design's tab grown by the
+    tolerance and half the gap, so the tab's clearance is ``tolerance + joint_gap``."""
+    return float(getattr(model, "joint_gap", 0.0) or 0.0)
 
 
 def tab_root(model) -> float:
@@ -312,7 +329,9 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     shell = model.shell
     T = model.thickness
     conn = model.design.connectors
-    tol = conn.tolerance
+    gap = joint_gap(model)
+    h = 0.5 * gap
+    tol = conn.tolerance + gap          # clearance between the (shrunk) tab and its notch
     owner = (row, col)
     receiver = model.neighbour(row, col, "right" if side == "right" else "above")
     if receiver is None:
@@ -324,8 +343,8 @@ def joint(model, side: str, row: int, col: int) -> Joint:
         bk = g.v[row + 1]
         a_lo, a_hi = g.u[col], g.u[col + 1]
     uv = _axes(side)
-    t0 = 0.5 * (1.0 - conn.depth) * T
-    t1 = 0.5 * (1.0 + conn.depth) * T
+    t0 = 0.5 * (1.0 - conn.depth) * T + h
+    t1 = 0.5 * (1.0 + conn.depth) * T - h
 
     # middle `span` of the edge by arc length, at mid-thickness; one surface
     # evaluation serves the arc length and the sag of the tab's two edges
@@ -336,7 +355,7 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     mid = sf + (sign * 0.5 * T) * nf
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mid, axis=0), axis=1))])
     f0, f1 = 0.5 * (1 - conn.span), 0.5 * (1 + conn.span)
-    a0, a1 = np.interp([f0 * cum[-1], f1 * cum[-1]], cum, a_s)
+    a0, a1 = np.interp([f0 * cum[-1] + h, f1 * cum[-1] - h], cum, a_s)
 
     # sections along the edge: the chord sag of the t0 and t1 edges over the
     # tab's span (second differences of the samples within it, scaled from the
@@ -384,8 +403,8 @@ def joint(model, side: str, row: int, col: int) -> Joint:
         u, v = uv(A, np.full_like(A, bk))
         gu, gv = shell.gradient_norms(u, v, Tt)
         gb = gu if side == "right" else gv
-        b_end = bk + p * gb
-        b_root = bk - r * gb
+        b_end = bk + (p - h) * gb
+        b_root = bk - (r + h) * gb      # r into the owner past its set-back side
         # across-edge lattice: root and end only; no lattice line on the interface,
         # where it would nearly coincide with the body's facets and leave slivers
         bl = np.stack([b_root, b_end], axis=1)  # (na+1, 2, 2)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..typology import unit_id
-from .connectors import protrusion, tab_root
+from .connectors import joint_gap, protrusion, tab_root
 
 
 @dataclass(frozen=True)
@@ -54,8 +54,9 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
     v0, v1 = g.v[row], g.v[row + 1]
     width = _edge_length(model, row, col, True)
     height = _edge_length(model, row, col, False)
-    notch_in = p + tol + wall
-    root_in = r + wall
+    h = 0.5 * joint_gap(model)        # sides set back by h; tabs rooted r past that, notches reach h further
+    notch_in = p + tol + h + wall
+    root_in = r + h + wall
     need = {
         "left": notch_in if has["left"] else wall,
         "right": root_in if has["right"] else wall,

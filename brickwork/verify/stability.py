@@ -6,7 +6,8 @@ over some area, a unit of a lower row that was placed before it (the unit
 below, or a diagonal one). A unit without such contact would hang.
 
 Contact area between two units X and Y from the files: the area of X's
-triangles whose centroid lies within ``CONTACT_GAP`` x the connector tolerance of
+triangles whose centroid lies within ``CONTACT_GAP`` x the connector tolerance
+(plus the design's joint gap: a unit laid on a mortar bed rests on it) of
 a triangle of Y facing the opposite way (shared interface faces are coincident
 up to float32 rounding, which leaves hair gaps and crossings of a few float32
 steps that a union of the solids would not merge; the notch walls lie a whole
@@ -79,6 +80,10 @@ def check_stability(units: dict, manifest: dict, bottom_area=None, progress: boo
     rows, columns = int(grid.get("rows", 0)), int(grid.get("columns", 0))
     closed_u = bool(grid.get("closed_u", False))
     tol = float(manifest["design"]["connectors"]["tolerance"])
+    from brickwork.verify.check import joint_gap_mm      # (check imports this module)
+
+    # with a joint gap a unit rests on the mortar bed: faces a gap apart are in contact
+    reach = joint_gap_mm(manifest) + CONTACT_GAP * tol
     cells = {(u.row, u.column): u.id for u in units.values()}
 
     def order(u):
@@ -100,7 +105,7 @@ def check_stability(units: dict, manifest: dict, bottom_area=None, progress: boo
         below = [units[b] for b in cells_around(cells, x.row, x.column, rows, columns, closed_u, BELOW)]
         below = [y for y in below if y.row < x.row and y.manifold is not None and order(y) is not None
                  and order(y) < order(x)]
-        area = sum(contact_area(x.V, x.F, y.V, y.F, CONTACT_GAP * tol) for y in below)
+        area = sum(contact_area(x.V, x.F, y.V, y.F, reach) for y in below)
         ref = bottom_area(x.row, x.column) if bottom_area is not None else None
         if not ref or not np.isfinite(ref) or ref <= 0:
             ref = x.manifold.surface_area() / 6.0

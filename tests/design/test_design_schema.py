@@ -124,6 +124,8 @@ BAD = [
     ("length-inf", replace(RECT, "length = 16", "length = inf"), "form.length", "finite"),
     ("tolerance-negative", rect_with(connectors="tolerance = -0.01"), "connectors.tolerance", "0 or more"),
     ("tolerance-too-big", rect_with(connectors="tolerance = 0.2"), "connectors.tolerance", "must be below"),
+    ("joint-gap-negative", rect_with(connectors="joint_gap = -0.1"), "connectors.joint_gap", "0 or more"),
+    ("joint-gap-too-wide", rect_with(connectors="joint_gap = 0.5"), "connectors.joint_gap", "min_wall"),
     ("thin-for-connectors", replace(RECT, "thickness = 1", "thickness = 0.1"), "unit.thickness", "min_wall"),
     ("fraction-one", rect_with(connectors="depth = 1.0"), "connectors.depth", "between 0 and 1"),
     ("fraction-zero", rect_with(connectors="span = 0"), "connectors.span", "between 0 and 1"),

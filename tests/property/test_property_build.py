@@ -193,13 +193,6 @@ for _kind, (_shards, _examples) in BULK.items():
         globals()[_name] = _fn
 
 
-CONCRETE_GAP = ("concrete-gantry designs (metre scale, joint_gap 10 mm): every joint fails, e.g. "
-                "'tabs: A1->A2: clearance 8 mm is too tight (tolerance 18 mm, accepted 17.46..18.54 mm)': "
-                "the check expects tolerance + joint_gap per side, brickwork/unit/ builds tolerance only "
-                "(joint_gap is not used there); saved as tests/designs/joint-gap-concrete-quad-corners-01.toml")
-
-
-@pytest.mark.xfail(strict=True, reason=CONCRETE_GAP)
 @given(raw=designs(FORMS["quad-corners"], tiny=True, concrete=True))
 @settings(max_examples=10)
 def test_bulk_concrete_quads_build_and_check(raw):

@@ -25,9 +25,6 @@ KNOWN_FAILURES: dict[str, str] = {
         "label cut through it), whatever the notch construction; try other rows/columns')",
     "fit-no-face-two-curves-01.toml":
         "fit: B2->C2: a- has no face (expected 0.15 mm, accepted 0.1455..0.1545 mm)",
-    "joint-gap-concrete-quad-corners-01.toml":
-        "tabs: A1->B1: clearance 5 mm is too tight (tolerance 15 mm, accepted 14.55..15.45 mm): "
-        "the concrete profile's joint_gap (10 mm) is not built by brickwork/unit/",
 }
 
 

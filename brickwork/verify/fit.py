@@ -10,10 +10,24 @@ interface into the receiving unit, ``t`` through the thickness):
 
 Method. The tab part is the owner unit A intersected with the receiver B's
 nominal cell (as in :func:`brickwork.verify.joints.check_tab_clearance`). Each of
-its triangles is assigned to the side whose local axis its normal is closest to
-(the frame is taken from the nominal interface lattice, at the lattice point
-nearest to the triangle, so it follows curved edges); triangles facing back
-across the interface (the cut) belong to no side. For a side with outward
+its triangles is assigned to a side by its normal n in the local frame of the
+nominal interface lattice (interpolated along the interface at the point nearest
+to the triangle, so it follows curved edges): ``e_t`` through the thickness,
+``e_a`` along the edge, ``b`` across the edge in the surface (perpendicular to
+``e_a``) and ``e_b`` along the lattice's isocurve across the edge (the tab's
+root-to-end direction, which is not perpendicular to the edge on a skewed grid):
+
+- a t side when n is closer to +-e_t than to the surface (|n . e_t| >= 1/sqrt 2);
+- otherwise an end a- / a+ when |n . e_a| > min(|n . b|, |n . e_b|), by the sign of
+  n . e_a; else b+ (the tip) or the cut (n . b < 0, facing back across the
+  interface, no side).
+
+The tip contains the edge direction (n . e_a = 0). An end contains the thickness
+and either the isocurve across the edge (a tab that slides in along the edge:
+n . e_b = 0) or the insertion path (a planar joint, whose path makes at most
+45.6 degrees with the normal to the edge: |n . e_a| >= 0.714 > |n . b|), so the
+rule holds for every skew of the grid and every insertion angle. (Comparing with
+b alone read the ends of a tab on a cell skewed 41 degrees as its tip.) For a side with outward
 normal n, the clearance is the least distance between the side's triangles and
 the triangles of B facing it (outward normal of B within 60 degrees of -n) that
 lie within 3 x the expected clearance of the tab: exact point-to-triangle
@@ -145,22 +159,67 @@ def interface_frames(lattice: np.ndarray, side: str):
 
     ``lattice`` is the receiver's (m+1, n+1, 2, 3) cell lattice (u, v, t); the
     interface is its u = 0 column for a "right" joint and its v = 0 row for a
-    "top" joint. Returns ``(points, a, b, t)``, each (k, 3): mid-thickness
+    "top" joint. Returns ``(points, a, b, t, across)``, each (k, 3): mid-thickness
     points along the interface and unit axes along the edge (a), into the
-    receiver (b) and towards the offset face (t).
+    receiver perpendicular to the edge (b = t x a), towards the offset face (t),
+    and into the receiver along the lattice's isocurve across the edge (across;
+    equal to b on an orthogonal grid, tilted towards a or -a on a skewed one).
     """
     if side == "right":
-        face, inner = lattice[0], lattice[1]
+        rows = [lattice[i] for i in range(min(3, lattice.shape[0]))]
     else:
-        face, inner = lattice[:, 0], lattice[:, 1]
+        rows = [lattice[:, i] for i in range(min(3, lattice.shape[1]))]
+    face, inner = rows[0], rows[1]
     mid = 0.5 * (face[:, 0] + face[:, 1])
     t = _unit(face[:, 1] - face[:, 0])
     a = np.gradient(mid, axis=0)
     a = _unit(a - np.einsum("ij,ij->i", a, t)[:, None] * t)
     b = np.cross(t, a)
-    into = 0.5 * (inner[:, 0] + inner[:, 1]) - mid
+    mids = [0.5 * (r[:, 0] + r[:, 1]) for r in rows]
+    into = mids[1] - mids[0]
     b *= np.where(np.einsum("ij,ij->i", b, into) < 0, -1.0, 1.0)[:, None]
-    return mid, a, b, t
+    # the isocurve's tangent at the interface: one-sided second-order difference when the
+    # lattice has a third line (uneven steps allowed), else the chord to the next line
+    if len(mids) == 3:
+        h1 = np.linalg.norm(mids[1] - mids[0], axis=1, keepdims=True)
+        h2 = np.linalg.norm(mids[2] - mids[1], axis=1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tangent = ((mids[1] - mids[0]) * (h1 + h2) / h1 - (mids[2] - mids[0]) * h1 / (h1 + h2)) / h2
+        tangent = np.where(np.isfinite(tangent), tangent, into)
+    else:
+        tangent = into
+    across = _unit(tangent - np.einsum("ij,ij->i", tangent, t)[:, None] * t)
+    return mid, a, b, t, across
+
+
+def _frames_at(points: np.ndarray, frames):
+    """The frame axes (a, b, t, across), each (n, 3), at the interface point nearest to each of
+    ``points`` (n, 3): the nearest point on the interface polyline, axes interpolated linearly
+    along its segment and normalised."""
+    pts, axes = frames[0], frames[1:]
+    if len(pts) == 1:
+        return tuple(np.broadcast_to(x[0], points.shape) for x in axes)
+    p0, d = pts[:-1], np.diff(pts, axis=0)                                   # (k-1, 3)
+    dd = np.einsum("ij,ij->i", d, d)
+    s = np.einsum("nkj,kj->nk", points[:, None, :] - p0[None], d) / np.where(dd > 0, dd, 1.0)
+    s = np.clip(s, 0.0, 1.0)                                                 # (n, k-1)
+    foot = p0[None] + s[..., None] * d[None]
+    seg = np.argmin(((points[:, None, :] - foot) ** 2).sum(-1), axis=1)
+    w = s[np.arange(len(points)), seg][:, None]
+    return tuple(_unit((1.0 - w) * x[seg] + w * x[seg + 1]) for x in axes)
+
+
+def classify_sides(normals: np.ndarray, a, b, t, across) -> np.ndarray:
+    """Side index (into SIDES) of each unit normal (n, 3) given the frame axes at it (each (n, 3)),
+    -1 for the cut (facing back across the interface); see the module docstring."""
+    ct = np.einsum("ij,ij->i", normals, t)
+    ca = np.einsum("ij,ij->i", normals, a)
+    cb = np.einsum("ij,ij->i", normals, b)
+    cx = np.einsum("ij,ij->i", normals, across)
+    thick = np.abs(ct) >= np.sqrt(0.5)
+    end = ~thick & (np.abs(ca) > np.minimum(np.abs(cb), np.abs(cx)))
+    return np.where(thick, np.where(ct > 0, 4, 3),
+                    np.where(end, np.where(ca > 0, 1, 0), np.where(cb > 0, 2, -1)))
 
 
 def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
@@ -171,14 +230,13 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
     tab_V, tab_F : (n, 3) float, (m, 3) int
         The tab part (owner unit within the receiver's cell), mm.
     rec_V, rec_F : the receiving unit's mesh, mm.
-    frames : (points, a, b, t) from :func:`interface_frames`.
+    frames : (points, a, b, t, across) from :func:`interface_frames`.
     sweep : (3,) unit vector w, the direction the tab travels relative to the receiver, or None.
     search : float, mm; farther walls are not looked for (the side reads as open).
 
     Returns ``{side: (clearance mm or None when no wall within search, entry bool)}`` for
     the sides that have triangles.
     """
-    pts, fa, fb, ft = frames
     tab_F = np.asarray(tab_F, dtype=np.int64)
     tri = tab_V[tab_F]
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -187,14 +245,7 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
     tab_F, tri, n = tab_F[keep], tri[keep], n[keep] / area2[keep, None]
     if len(tri) == 0:
         return {}
-    cen = tri.mean(axis=1)
-    k = np.argmin(((cen[:, None, :] - pts[None, :, :]) ** 2).sum(-1), axis=1)
-    comps = np.stack([np.einsum("ij,ij->i", n, fa[k]), np.einsum("ij,ij->i", n, fb[k]),
-                      np.einsum("ij,ij->i", n, ft[k])], axis=1)
-    axis = np.argmax(np.abs(comps), axis=1)
-    positive = comps[np.arange(len(comps)), axis] > 0
-    label = np.where(axis == 0, np.where(positive, 1, 0),
-                     np.where(axis == 1, np.where(positive, 2, -1), np.where(positive, 4, 3)))
+    label = classify_sides(n, *_frames_at(tri.mean(axis=1), frames))
 
     rec_F = np.asarray(rec_F, dtype=np.int64)
     rtri = rec_V[rec_F]
@@ -379,5 +430,5 @@ def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool 
     return figures, failures
 
 
-__all__ = ["SIDES", "check_fit", "closest_points", "interface_frames", "min_distance", "min_edge_distance",
+__all__ = ["SIDES", "check_fit", "classify_sides", "closest_points", "interface_frames", "min_distance", "min_edge_distance",
            "segment_distances", "side_clearances", "sweep_direction"]

@@ -137,8 +137,6 @@ BULK_SHARDS = sum(n for n, _ in BULK.values())
 # design whose every check failure matches one of these is counted as "known failure" (it does
 # not count toward BULK_MIN_OK); any other failure fails the test.
 KNOWN_BULK_FAILURES = {
-    # fit-no-face-two-curves-01.toml: a tab side the fit family finds no face for (check failure)
-    "fit-no-face": re.compile(r"^fit: \S+->\S+: [abt][+-](?: \(entry side\))? has no face \(expected"),
     # pinched-mesh-two-curves-02.toml: the unit builder gives up (GeometryError, a crash here)
     "pinched-mesh": re.compile(r"^GeometryError\('unit \w+: the mesh is not closed after float32 rounding"),
     # unit-fell-apart-two-curves-02.toml: likewise (GeometryError from brickwork/unit/builder.py)

@@ -23,8 +23,6 @@ KNOWN_FAILURES: dict[str, str] = {
     "unit-fell-apart-two-curves-02.toml":
         "crashed in build: GeometryError('unit A1: the unit fell apart into 2 pieces (a notch, pocket or "
         "label cut through it), whatever the notch construction; try other rows/columns')",
-    "fit-no-face-two-curves-01.toml":
-        "fit: B2->C2: a- has no face (expected 0.15 mm, accepted 0.1455..0.1545 mm)",
 }
 
 

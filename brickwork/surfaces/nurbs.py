@@ -6,6 +6,16 @@ or [x, y, z, w], i along u; x, y, z are Euclidean, w > 0 the weight),
 Evaluated with scipy ``NdBSpline`` on homogeneous coordinates (w x, w y, w z, w),
 then divided by w; derivatives by the quotient rule. The knot domain
 [knots[p], knots[-p-1]] maps to the unit square.
+
+A unit evaluates the surface some 15 times on small arrays (30-70 points), where
+the ``NdBSpline.__call__`` wrapper (argument checks, re-deriving the flattened
+coefficients and their strides on every call) cost twice the evaluation itself.
+:meth:`NurbsSurface._hom` therefore calls the C routine behind it
+(``scipy.interpolate._dierckx.evaluate_ndbspline``, scipy pinned in pyproject.toml)
+with those arguments prepared once: the very same routine on the very same
+inputs, so every value is bit-for-bit what ``NdBSpline.__call__`` returns. When
+that private routine is missing or has another signature (another scipy), the
+public call is used.
 """
 
 from __future__ import annotations
@@ -14,9 +24,22 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import NdBSpline
 
+try:  # the C routine behind NdBSpline.__call__ (see the module docstring)
+    from scipy.interpolate._dierckx import evaluate_ndbspline as _evaluate_ndbspline
+except ImportError:  # pragma: no cover - another scipy
+    _evaluate_ndbspline = None
+
 from ..errors import DesignError
 from .base import Surface
 from .validate import as_numbers, as_degree, require
+
+
+_NU = {nu: np.array(nu, dtype=np.int64) for nu in ((0, 0), (1, 0), (0, 1))}
+
+
+def _call_fast(args, xi, nu):
+    t, len_t, k, extrapolate, c1r, num_c_tr, strides, indices = args
+    return _evaluate_ndbspline(xi, t, len_t, k, nu, extrapolate, c1r, num_c_tr, strides, indices)
 
 
 def _c0_somewhere(knots: np.ndarray, degree: int) -> bool:
@@ -52,25 +75,52 @@ class NurbsSurface(Surface):
         # tangent-continuous (C1 or better) where every interior knot's multiplicity
         # stays below the degree; degree 1 or full-multiplicity knots can fold
         self.may_fold = _c0_somewhere(self.knots_u, p) or _c0_somewhere(self.knots_v, q)
+        self._fast = self._fast_args()
+
+    def _fast_args(self):
+        """Arguments of ``evaluate_ndbspline`` as ``NdBSpline.__call__`` derives them (None: use the call)."""
+        if _evaluate_ndbspline is None:
+            return None
+        sp = self._spline
+        try:
+            c1 = sp._c.reshape(sp._c.shape[:2] + (-1,))
+            strides = np.asarray([st // c1.dtype.itemsize for st in c1.strides], dtype=np.int64)
+            args = (sp._t, sp._len_t, sp._k, bool(sp.extrapolate), c1.ravel(), c1.shape[-1], strides,
+                    sp._indices_k1d)
+            probe = np.array([[self.domain_u[0], self.domain_v[0]], [self.domain_u[1], self.domain_v[1]],
+                              [0.5 * sum(self.domain_u), 0.3 * self.domain_v[0] + 0.7 * self.domain_v[1]]])
+            for nu in ((0, 0), (1, 0), (0, 1)):
+                got = _call_fast(args, probe, np.array(nu, dtype=np.int64))
+                if not np.array_equal(got, sp(probe, nu=nu)):
+                    return None
+        except Exception:  # noqa: BLE001 - a private routine of another scipy: fall back
+            return None
+        return args
+
+    def _hom(self, xi, nu):
+        """Homogeneous values (or derivatives ``nu``) at ``xi`` (..., 2): ``self._spline(xi, nu=nu)``."""
+        if self._fast is None:
+            return self._spline(xi, nu=nu)
+        flat = np.ascontiguousarray(xi.reshape(-1, 2), dtype=float)
+        return _call_fast(self._fast, flat, _NU[nu]).reshape(xi.shape[:-1] + (4,))
 
     def _xi(self, u, v):
+        """Knot-domain coordinates (..., 2) of broadcastable u, v."""
         (a, b), (c, d) = self.domain_u, self.domain_v
-        x = a + u * (b - a)
-        y = c + v * (d - c)
-        return np.stack([x, y], axis=-1)
+        xi = np.empty(np.broadcast_shapes(np.shape(u), np.shape(v)) + (2,))
+        xi[..., 0] = a + u * (b - a)
+        xi[..., 1] = c + v * (d - c)
+        return xi
 
     def _evaluate(self, u, v):
-        h = self._spline(self._xi(u, v))
+        h = self._hom(self._xi(u, v), (0, 0))
         return h[..., :3] / h[..., 3:4]
 
     def derivatives(self, u, v):
-        u = self._wrap(u)
-        v = np.asarray(v, dtype=float)
-        u, v = np.broadcast_arrays(u, v)
-        xi = self._xi(u, v)
-        h = self._spline(xi)
-        hu = self._spline(xi, nu=(1, 0))
-        hv = self._spline(xi, nu=(0, 1))
+        xi = self._xi(self._wrap(u), np.asarray(v, dtype=float))
+        h = self._hom(xi, (0, 0))
+        hu = self._hom(xi, (1, 0))
+        hv = self._hom(xi, (0, 1))
         w = h[..., 3:4]
         s = h[..., :3] / w
         su = (hu[..., :3] - s * hu[..., 3:4]) / w * (self.domain_u[1] - self.domain_u[0])

@@ -216,12 +216,13 @@ def throughput(units: int, workers: list[int], reps: int) -> int:
                 res.setdefault((form, w), []).append(run_child(form, units, w))
     ok = True
     print()
-    print("workers  form         median units/s  CPU ms/unit  each rep units/s")
+    print("workers  form         median units/s  CPU ms/unit  max tree PSS MiB  each rep units/s")
     for w in workers:
         for form in FORMS:
             rs = res[(form, w)]
             print(f"{w:7d}  {form:11s}  {statistics.median(r['ups'] for r in rs):14.1f}  "
                   f"{statistics.median(r['cpu_ms_per_unit'] for r in rs):11.1f}  "
+                  f"{max(r['pss_mib'] or 0 for r in rs):16.0f}  "
                   + ", ".join(f"{r['ups']:.1f}" for r in rs))
         # pairwise ratios of each interleaved repetition (the builds that ran next to each other)
         pair = [n["seconds"] / t["seconds"] for t, n in zip(res[("two-curves", w)], res[("surface", w)])]

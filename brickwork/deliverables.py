@@ -29,7 +29,18 @@ WRITERS: list[tuple[str, str]] = [
 ]
 
 
-def write_deliverables(out: Path, model, design, skip: frozenset = frozenset()) -> list[str]:
+# writers that share their per-unit or per-plate work out over worker processes
+# (``workers=`` keyword; the same bytes for any number)
+PARALLEL_WRITERS = frozenset({"plates"})
+
+
+def written(skip: frozenset = frozenset()) -> list[str]:
+    """The names of the writers a build with ``skip`` runs, in order (recorded in the manifest
+    as ``deliverables``, so that ``brickwork check`` knows which files must be there)."""
+    return [name for name, _ in WRITERS if name not in skip]
+
+
+def write_deliverables(out: Path, model, design, skip: frozenset = frozenset(), workers: int = 1) -> list[str]:
     """Run every writer not named in ``skip``; returns the names written."""
     import importlib
 
@@ -38,6 +49,7 @@ def write_deliverables(out: Path, model, design, skip: frozenset = frozenset()) 
         if name in skip:
             continue
         module, fn = target.split(":")
-        getattr(importlib.import_module(module), fn)(Path(out), model, design)
+        extra = {"workers": workers} if name in PARALLEL_WRITERS and workers > 1 else {}
+        getattr(importlib.import_module(module), fn)(Path(out), model, design, **extra)
         done.append(name)
     return done

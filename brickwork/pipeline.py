@@ -344,12 +344,13 @@ def _results(batches, workers: int, deadline, max_seconds):
 
 
 # --- verify before the swap (issue 4) -----------------------------------------------
-def _verify(tmp: Path, progress: bool) -> None:
-    """``brickwork check`` on the finished temporary folder; writes ``check.json`` there."""
+def _verify(tmp: Path, progress: bool, workers: int = 1) -> None:
+    """``brickwork check`` on the finished temporary folder (on ``workers`` processes, issue 3);
+    writes ``check.json`` there."""
     from .errors import CheckError
     from .verify.check import run_check, write_report
 
-    report = run_check(tmp, progress=progress)
+    report = run_check(tmp, progress=progress, workers=workers)
     write_report(tmp, report)
     if not report.ok:
         shown = "; ".join(report.failures[:3]) + ("; ..." if len(report.failures) > 3 else "")
@@ -473,6 +474,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
     try:
         batches = [(str(tmp / "units"), tile) for tile in _tiles(g.rows, g.columns)]
         workers = workers or os.cpu_count() or 1
+        local_workers = workers     # the check and the deliverables' work (issue 3), not capped by tiles
         workers = max(1, min(workers, len(batches)))
         _MODEL = model
         bar = None
@@ -517,14 +519,17 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
                 for line in fh:
                     yield json.loads(line)
 
-        write_manifest_streamed(tmp / "manifest.json", acc.header(design_to_dict(design)), unit_texts())
-        lines.unlink()
-        from .deliverables import write_deliverables
+        from .deliverables import write_deliverables, written
 
-        write_deliverables(tmp, model, design, frozenset(skip))
+        header = acc.header(design_to_dict(design))
+        header["deliverables"] = written(frozenset(skip))   # issue 3: which files check must find
+        write_manifest_streamed(tmp / "manifest.json", header, unit_texts())
+        lines.unlink()
+
+        write_deliverables(tmp, model, design, frozenset(skip), workers=local_workers)
         # --- verify before the swap (issue 4) ---------------------------------------
         if verify:
-            _verify(tmp, progress)
+            _verify(tmp, progress, local_workers)
         # --- end verify -------------------------------------------------------------
         _swap(tmp, Path(out_dir))
     except BaseException:

@@ -20,14 +20,31 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("out", metavar="OUT", help="output folder written by 'brickwork build'")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--workers", type=_positive_int, metavar="N",
+                   help="worker processes (default: one per CPU); the report is the same for any number")
     p.set_defaults(run=run)
     return p
 
 
-def run_check(out_dir: Path, progress: bool = False):
-    """Call ``brickwork.verify.check.run_check`` (imported here, lazily)."""
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
+    return value
+
+
+def run_check(out_dir: Path, progress: bool = False, workers: int | None = None):
+    """Call ``brickwork.verify.check.run_check`` (imported here, lazily) on ``workers`` processes
+    (None: one per CPU)."""
     module = importlib.import_module("brickwork.verify.check")
-    return module.run_check(out_dir, progress=progress)
+    if workers is None:
+        from brickwork.verify.tasks import default_workers
+
+        workers = default_workers()
+    return module.run_check(out_dir, progress=progress, workers=workers)
 
 
 def _plain(value):
@@ -97,7 +114,7 @@ def _write(out: Path, report) -> None:
 def run(args) -> int:
     progress = not getattr(args, "no_progress", False) and sys.stderr.isatty()
     out = Path(args.out)
-    report = run_check(out, progress=progress)
+    report = run_check(out, progress=progress, workers=getattr(args, "workers", None))
     figures = dict(report.figures or {})
     failures = list(report.failures or [])
     warnings = list(getattr(report, "warnings", None) or [])

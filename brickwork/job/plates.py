@@ -54,17 +54,22 @@ def plate_name(k: int) -> str:
     return f"plate-{k:02d}.3mf"
 
 
-def orient_units(out: Path, entries, printer, mm_per_unit: float, model=None, progress: bool = False):
-    """UnitPrint of each manifest entry (reads each STL once)."""
+def orient_units(out: Path, entries, printer, mm_per_unit: float, model=None, progress: bool = False,
+                 workers: int = 1):
+    """UnitPrint of each manifest entry (reads each STL once), on ``workers`` processes."""
     from tqdm import tqdm
 
-    result = []
-    for e in tqdm(entries, desc="orienting", unit="unit", disable=not progress, leave=False):
+    from brickwork.job.pool import fork_map
+
+    def one(e):
         V, F = read_stl(Path(out) / e["file"])
         frame = unit_frame(model, int(e["row"]), int(e["column"])) if model is not None else None
         o = orient(V * mm_per_unit, F, printer, frame)
-        result.append(UnitPrint(e["id"], int(e["row"]), int(e["column"]), e["file"], o))
-    return result
+        return UnitPrint(e["id"], int(e["row"]), int(e["column"]), e["file"], o)
+
+    if workers > 1:
+        return fork_map(one, entries, workers)
+    return [one(e) for e in tqdm(entries, desc="orienting", unit="unit", disable=not progress, leave=False)]
 
 
 def not_fitting_message(prints, printer, suggestion: str = "") -> str:
@@ -101,8 +106,12 @@ def rounded_transform(A, b_mm, mm_per_unit: float) -> list[list[float]]:
             for i in range(3)]
 
 
-def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_per_unit: float):
-    """Write ``out/folder/plate-NN.3mf``; returns {plate index: [ids]} and the transforms by id."""
+def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_per_unit: float,
+                      workers: int = 1):
+    """Write ``out/folder/plate-NN.3mf`` (plates on ``workers`` processes); returns
+    {plate index: [ids]} and the transforms by id."""
+    from brickwork.job.pool import fork_map
+
     transforms = {}
     by_plate: dict[int, list[int]] = {}
     for i, (p, pl) in enumerate(zip(prints, placements)):
@@ -111,11 +120,11 @@ def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_
         by_plate.setdefault(pl.plate, []).append(i)
     target = Path(out) / folder
     target.mkdir(parents=True, exist_ok=True)
-    ids = {}
-    for k in sorted(by_plate):
+
+    def plate(k):
         members = by_plate[k]
 
-        def meshes(members=members):
+        def meshes():
             for i in members:
                 V, F = read_stl(Path(out) / prints[i].file)
                 yield prints[i].id, V.astype(np.float32), F
@@ -126,7 +135,12 @@ def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_
             mats.append((T[:, :3], T[:, 3]))
         hint = sum((Path(out) / prints[i].file).stat().st_size for i in members) * 3
         write_3mf(target / plate_name(k + 1), meshes(), mats, unit, size_hint=hint)
-        ids[k] = [prints[i].id for i in members]
+        return k
+
+    # the largest plates first, so that no worker is left with a big one at the end
+    order = sorted(by_plate, key=lambda k: (-len(by_plate[k]), k))
+    fork_map(plate, order, workers, chunks_per_worker=len(order))
+    ids = {k: [prints[i].id for i in by_plate[k]] for k in sorted(by_plate)}
     return ids, transforms
 
 
@@ -163,21 +177,22 @@ def print_entry(p: UnitPrint, pl, transform, mm_per_unit: float, folder: str, be
     }
 
 
-def write_plates(out, model, design, progress: bool = False) -> dict:
-    """The "plates" deliverable (see module docstring); returns the manifest's "plates" dict."""
+def write_plates(out, model, design, progress: bool = False, workers: int = 1) -> dict:
+    """The "plates" deliverable (see module docstring); returns the manifest's "plates" dict.
+    Orientation and the plate files run on ``workers`` processes (the same bytes for any number)."""
     out = Path(out)
     mpath = out / "manifest.json"
     manifest = read_manifest(mpath)
     unit = manifest.get("length_unit", "mm")
     f = factor(unit)
     printer = design.printer
-    prints = orient_units(out, manifest["units"], printer, f, model, progress)
+    prints = orient_units(out, manifest["units"], printer, f, model, progress, workers=workers)
     if not all(p.orientation.fits for p in prints):
         from brickwork.job.bedfit import grid_suggestion
 
         raise DesignError("grid", not_fitting_message(prints, printer, grid_suggestion(design, model)))
     placements, method, three_d = pack(prints, printer)
-    ids, transforms = write_plate_files(out, PLATES_DIR, prints, placements, unit, f)
+    ids, transforms = write_plate_files(out, PLATES_DIR, prints, placements, unit, f, workers=workers)
     summary = plan_summary(prints, placements, printer, method, three_d, f, PLATES_DIR, ids)
     for e, p, pl in zip(manifest["units"], prints, placements):
         assert e["id"] == p.id

@@ -105,10 +105,18 @@ def _order(info: dict, fallback: int):
     return o
 
 
+def placement_sequence(units: dict[str, LoadedUnit]) -> list[LoadedUnit]:
+    """The units in the order :func:`check_assembly` visits them: by manifest order (units
+    without a numeric one last), then by id."""
+    orders = {uid: _order(u.info, i) for i, (uid, u) in enumerate(units.items())}
+    return sorted(units.values(), key=lambda u: (orders[u.id] is None, orders[u.id] or 0, u.id))
+
+
 def check_assembly(
     units: dict[str, LoadedUnit],
     manifest: dict,
     progress: bool = False,
+    only=None,
 ):
     """Slide each unit in along its insertion direction; it must not enter a placed neighbour.
 
@@ -121,6 +129,11 @@ def check_assembly(
         The manifest: ``grid`` (rows, columns, closed_u), ``design.connectors.tolerance``
         (mm), ``connectors.protrusion_mm`` (optional) and each unit's ``order`` and
         ``insertion_direction``.
+
+    only : set of ids, optional
+        Check only these units (all units still count as placed neighbours):
+        :mod:`brickwork.verify.tasks` gives each worker process a contiguous run of
+        :func:`placement_sequence` and joins the figures in that order.
 
     Lengths: the units are in mm (converted from ``length_unit`` when loaded), and the
     tolerance and protrusion the manifest records are mm whatever ``length_unit`` is.
@@ -146,7 +159,7 @@ def check_assembly(
 
     cells = {(u.row, u.column): u.id for u in units.values()}
     orders = {uid: _order(u.info, i) for i, (uid, u) in enumerate(units.items())}
-    sequence = sorted(units.values(), key=lambda u: (orders[u.id] is None, orders[u.id] or 0, u.id))
+    sequence = placement_sequence(units)
 
     boxes = {}
     for u in units.values():
@@ -159,6 +172,8 @@ def check_assembly(
     worst_desc = None
     n_samples: list[int] = []
     for x in tqdm(sequence, desc="checking assembly", unit="unit", disable=not progress):
+        if only is not None and x.id not in only:
+            continue
         ox = orders[x.id]
         if ox is None:
             failures.append(f"assembly: {x.id}: manifest order {x.info.get('order')!r} is not a number")
@@ -255,4 +270,4 @@ def check_assembly(
     return figures, failures
 
 
-__all__ = ["check_assembly", "insertion_samples", "surrounding"]
+__all__ = ["check_assembly", "insertion_samples", "placement_sequence", "surrounding"]

@@ -115,20 +115,25 @@ def check_bed_fit(units: dict[str, LoadedUnit], bed_mm, progress: bool = False, 
     return figures, failures
 
 
-def check_plates(out_dir, manifest: dict, mm_per_unit: float):
+def check_plates(out_dir, manifest: dict, mm_per_unit: float, workers: int = 1):
     """Plates: every unit on exactly one plate, no two boxes on a plate closer than the spacing,
-    each plate file holding exactly its units' names.
+    each plate file read back (:func:`brickwork.verify.files.plate_names`: lib3mf when installed)
+    holding exactly, in order, the ids the manifest puts on that plate.
 
-    Returns ``(figures, failures)``; a manifest without plates gives ``{"plates": 0}`` and no failure.
+    Returns ``(figures, failures)``; a manifest without plates gives ``{"plates": 0}`` and no
+    failure, unless the manifest says the build wrote them. Failures name the unit.
     """
-    import re
-    import zipfile
     from pathlib import Path
+
+    from brickwork.job.pool import fork_map
+    from brickwork.verify.files import READ_ERRORS, plate_names, reader, written
 
     plates = manifest.get("plates")
     failures: list[str] = []
     if not plates:
-        return {"plates": 0}, failures
+        if written(manifest, "plates"):
+            return {"plates": 0}, ["plates: the build wrote plates but the manifest records none"]
+        return {"plates": 0, "checked": False}, failures
     units = manifest["units"]
     tech = plates.get("technology", "fdm")
     spacing = float(plates.get("spacing", 0.0)) * mm_per_unit
@@ -151,32 +156,42 @@ def check_plates(out_dir, manifest: dict, mm_per_unit: float):
         for i, j in zip(*np.nonzero(np.triu(gap < spacing - eps))):
             failures.append(f"plates: {members[i][0]} and {members[j][0]} on plate {k} are "
                             f"{gap[i, j]:.3g} mm apart, less than the spacing {spacing:g} mm")
-    listed = {}
-    for entry in plates.get("files", []):
+    how = reader()
+    entries = list(plates.get("files", []))
+
+    def read(entry):
         path = Path(out_dir) / entry["file"]
+        if not path.is_file():
+            return None, f"plates: {entry['file']} is missing (the build wrote it)"
         try:
-            with zipfile.ZipFile(path) as zf, zf.open("3D/3dmodel.model") as fh:
-                names = []
-                tail = b""
-                for chunk in iter(lambda: fh.read(1 << 20), b""):
-                    text = tail + chunk
-                    # cut at a tag's start: every tag before it is whole (names hold no '<')
-                    cut = max(text.rfind(b"<", 0, max(0, len(text) - 512)), 0)
-                    names += re.findall(rb'<object id="[0-9]+" name="([^"]*)"', text[:cut])
-                    tail = text[cut:]
-                names += re.findall(rb'<object id="[0-9]+" name="([^"]*)"', tail)
-        except (OSError, KeyError, zipfile.BadZipFile) as exc:
-            failures.append(f"plates: cannot read {entry['file']}: {exc}")
+            return plate_names(path, how), None
+        except READ_ERRORS as exc:
+            return None, f"plates: cannot read {entry['file']} ({how}): {exc}"
+
+    listed: dict[str, int] = {}
+    for entry, (names, error) in zip(entries, fork_map(read, entries, workers, chunks_per_worker=len(entries))):
+        if error:
+            failures.append(error)
             continue
-        names = [n.decode() for n in names]
-        if names != list(entry.get("ids", [])):
-            failures.append(f"plates: {entry['file']} holds {len(names)} objects that are not the manifest's "
-                            f"{len(entry.get('ids', []))} ids of that plate")
+        file = entry["file"]
+        on_plate = [u["id"] for u in units if (u.get("print") or {}).get("plate_file") == file]
+        for what, ids in (("its entry in plates.files", list(entry.get("ids", []))),
+                          ("the units' print.plate_file", on_plate)):
+            if names == ids:
+                continue
+            failures.append(f"plates: {file} holds {len(names)} objects that are not, in order, the "
+                            f"{len(ids)} ids of {what}")
+            have, want = set(names), set(ids)
+            for i in [i for i in ids if i not in have]:
+                failures.append(f"plates: {i} is on {file} by {what} but the file has no object named {i}")
+            for n in [n for n in names if n not in want]:
+                failures.append(f"plates: {file} holds an object named {n!r} that is not on it by {what}")
         for n in names:
             listed[n] = listed.get(n, 0) + 1
     for u in units:
         if listed.get(u["id"], 0) != 1:
             failures.append(f"plates: {u['id']} is in {listed.get(u['id'], 0)} plate files, not exactly one")
     figures = {"plates": len(by_plate), "lower_bound": plates.get("lower_bound"),
-               "units_placed": sum(len(m) for m in by_plate.values())}
+               "units_placed": sum(len(m) for m in by_plate.values()), "checked": True,
+               "files_read": len(entries), "reader": how}
     return figures, failures

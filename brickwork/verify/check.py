@@ -10,6 +10,11 @@ read once; the families of checks then share the loaded meshes:
 4. tabs      - every tab has the connector tolerance as clearance to its notch (+-3 %);
 5. budget    - the volumes add up to the shell minus what was removed;
 6. bed       - every unit fits the printer bed in some orientation;
+   plates    - every unit on exactly one plate, no overlaps, each 3MF plate (read back with
+               lib3mf) naming exactly the manifest's ids of that plate;
+   rhino     - model.3dm (read back with rhino3dm): one mesh per id, on its typology's layer,
+               user strings as in the manifest (brickwork.verify.files; a file the build did
+               not write is "not checked", one it wrote and is missing fails);
 7. assembly  - placed in manifest order, each unit slides into place along its
                insertion direction without entering a unit already placed;
 8. fit       - the clearance on each side of every tab (brickwork.verify.fit);
@@ -219,7 +224,7 @@ def _rebuild_model(manifest: dict):
     return model_module.Model.from_manifest(manifest)
 
 
-def run_check(out_dir, progress: bool = False) -> CheckReport:
+def run_check(out_dir, progress: bool = False, workers: int | None = 1) -> CheckReport:
     """Check a written output folder.
 
     Parameters
@@ -228,6 +233,9 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         The folder ``brickwork build`` wrote (holds ``manifest.json`` and ``units/``).
     progress : bool
         Show tqdm progress bars on stderr.
+    workers : int
+        Processes for the per-unit and per-joint families (:mod:`brickwork.verify.tasks`);
+        the report is the same for any number.
 
     Raises
     ------
@@ -262,7 +270,6 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
 
     cells_by_rc = {(u.row, u.column): u.id for u in units.values()}
     pairs = grid_pairs(cells_by_rc, rows, columns, closed_u)
-    add("overlaps", *check_overlaps(units, pairs, progress))
 
     cells = None
     model_error = None
@@ -270,8 +277,8 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         cells = NominalCells(_rebuild_model(manifest), f)
     except BrickworkError as exc:
         model_error = f"cannot rebuild the nominal cells from the manifest's design: {exc}"
-        failures.append(f"model: {model_error}")
 
+    receiving_cell = None
     if cells is not None:
         # The receiving cell is inset by 1 % of the tolerance: A and B's cell share a
         # face, and manifold3d may keep a zero-volume sheet of A on a shared face
@@ -286,10 +293,41 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         def receiving_cell(row, col):
             return cells.manifold(row, col, inset)
 
-        parts: dict = {}
-        fig, fail = check_tab_clearance(units, receiving_cell, expected, progress, parts=parts)
-        add("tabs", fig, fail)
-        add("fit", *check_fit(units, parts, cells.frames, expected, progress))
+    # --- worker processes (issue 3): the per-unit and per-joint families share out ---
+    workers = max(1, int(workers or 1))
+    parallel = None
+    if workers > 1 and len(units) > 1:
+        from brickwork.verify.tasks import run_families
+
+        if cells is not None:
+            # the receiving cells the tab check asks for, in its order, made here: the
+            # workers inherit them, and a cell that is not a solid is recorded once, in order
+            for a in units.values():
+                for tab in a.info.get("tabs") or []:
+                    b = units.get(tab.get("into")) if isinstance(tab, dict) else None
+                    if b is not None and a.manifold is not None and b.manifold is not None:
+                        receiving_cell(b.row, b.column)
+        parallel = run_families({
+            "units": units, "manifest": manifest, "pairs": pairs, "receiving_cell": receiving_cell,
+            "frames": cells.frames if cells is not None else None, "expected": expected,
+            "bottom_area": cells.bottom_area if cells is not None else None,
+            "model": cells._model if cells is not None else None, "mm_per_unit": f,
+        }, workers, progress)
+    # --- end worker processes ---
+
+    add("overlaps", *(parallel["overlaps"] if parallel else check_overlaps(units, pairs, progress)))
+    if model_error is not None:
+        failures.append(f"model: {model_error}")
+
+    if cells is not None:
+        if parallel:
+            add("tabs", *parallel["tabs"])
+            add("fit", *parallel["fit"])
+        else:
+            parts: dict = {}
+            fig, fail = check_tab_clearance(units, receiving_cell, expected, progress, parts=parts)
+            add("tabs", fig, fail)
+            add("fit", *check_fit(units, parts, cells.frames, expected, progress))
     else:
         fig, fail = {"joints_checked": 0, "failing_joints": []}, [f"tabs: not checked ({model_error})"]
         add("tabs", fig, fail)
@@ -309,15 +347,19 @@ def run_check(out_dir, progress: bool = False) -> CheckReport:
         failures += cells.failures
 
     add("bed", *check_bed_fit(units, bed, progress, mm_per_unit=f))
-    add("plates", *check_plates(out_dir, manifest, f))
+    add("plates", *check_plates(out_dir, manifest, f, workers))
+    from brickwork.verify.files import check_rhino
 
-    add("assembly", *check_assembly(units, manifest, progress))
+    add("rhino", *check_rhino(out_dir, manifest))
 
-    add("stability", *check_stability(units, manifest, cells.bottom_area if cells is not None else None,
-                                      progress))
+    add("assembly", *(parallel["assembly"] if parallel else check_assembly(units, manifest, progress)))
+
+    add("stability", *(parallel["stability"] if parallel else
+                       check_stability(units, manifest, cells.bottom_area if cells is not None else None,
+                                       progress)))
 
     if cells is not None:
-        fig, warn = check_deviation(units, cells._model, f, progress)
+        fig, warn = parallel["surface"] if parallel else check_deviation(units, cells._model, f, progress)
         figures["surface"] = {**fig, "ok": not warn}
         warnings.extend(warn)
 

@@ -10,6 +10,16 @@ Inside every cell the surface is sampled on a tensor lattice whose density
 follows a chord tolerance: the samples of a column are shared by every cell
 of that column, and those of a row by every cell of the row, so neighbouring
 units see exactly the same points on their common interface.
+
+The density is first estimated from second differences (sag along u, along v,
+and the twist of a facet), each within the tolerance on its own; then the
+facets the units are made of (each lattice quad split along its (i, j) -
+(i + 1, j + 1) diagonal, on the design surface and on its offset) are measured:
+the edge midpoints and triangle centroids are projected onto the exact surface
+(as ``brickwork.verify.deviation`` does). On a facet's diagonal the sags of both
+directions and the twist add up, so a lattice that keeps each within the
+tolerance can leave the diagonal at up to three times it; columns and rows whose
+facets stand off by more are refined until none does (or MAX_SEGMENTS).
 """
 
 from __future__ import annotations
@@ -136,6 +146,162 @@ def _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tol):
     return nu, nv
 
 
+REFINE_TARGET = 1.0    # x chord tolerance: what the measured facets are refined to (the check allows 1.01)
+_REFINE_ROUNDS = 6
+_GN_STEPS = 2
+
+
+def _lattice(breaks, counts):
+    """Sample values with ``counts[i]`` equal steps in cell i, and the index of every break."""
+    vals = []
+    idx = [0]
+    for i, n in enumerate(counts):
+        a, b = breaks[i], breaks[i + 1]
+        vals.append(a + (b - a) * np.arange(n) / n)
+        idx.append(idx[-1] + n)
+    vals.append(np.array([breaks[-1]]))
+    return np.concatenate(vals), np.array(idx)
+
+
+def _standoff(surface, sign, t, p, u, v, bound):
+    """Distances (...,) from points p (..., 3) to the face X(., ., t), starting from (u, v).
+
+    The distance to X(u, v) is an upper bound; only points farther than ``bound`` from it
+    are projected (Gauss-Newton in the tangent plane, _GN_STEPS steps) for the true figure.
+    """
+    s, _, _, n = surface.frame(u, v)
+    d = np.linalg.norm(p - (s + sign * t * n), axis=-1)
+    far = d > bound
+    if not far.any():
+        return d
+    pf, uf, vf = p[far], u[far], v[far]
+    for _ in range(_GN_STEPS):
+        s, su, sv, n = surface.frame(uf, vf)
+        r = pf - (s + sign * t * n)
+        a, b, c = (su * su).sum(-1), (su * sv).sum(-1), (sv * sv).sum(-1)
+        ru, rv = (su * r).sum(-1), (sv * r).sum(-1)
+        det = a * c - b * b
+        det = np.where(np.abs(det) > 0, det, 1.0)
+        uf = np.clip(uf + (c * ru - b * rv) / det, 0.0, 1.0)
+        vf = np.clip(vf + (a * rv - b * ru) / det, 0.0, 1.0)
+    s, _, _, n = surface.frame(uf, vf)
+    d[far] = np.minimum(d[far], np.linalg.norm(pf - (s + sign * t * n), axis=-1))
+    return d
+
+
+def facet_standoff(surface, sign, thickness, lu, lv, bound=0.0):
+    """Measured stand-off (mm) of the lattice's facets from the surface and its offset.
+
+    Returns ``(eu, ev, ed)``: per quad (len(lu) - 1, len(lv) - 1), the worst over both faces
+    of its u-edge midpoints, of its v-edge midpoints, and of its diagonal midpoint and two
+    triangle centroids (quad (i, j) split along (i, j) - (i + 1, j + 1), as the units are).
+    Figures up to ``bound`` may be upper bounds (the distance to the surface point at the
+    sample's parameters, not projected).
+    """
+    lu, lv = np.asarray(lu, float), np.asarray(lv, float)
+    U, V = np.meshgrid(lu, lv, indexing="ij")
+    s, _, _, n = surface.frame(U, V)
+    du, dv = np.diff(lu)[:, None], np.diff(lv)[None, :]
+    u0, v0 = lu[:-1, None] + 0 * dv, lv[None, :-1] + 0 * du
+    shape = (len(lu) - 1, len(lv) - 1)
+    eu, ev, ed = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    for t in (0.0, thickness):
+        X = s + sign * t * n
+        uh = 0.5 * (U[1:] + U[:-1])
+        e = _standoff(surface, sign, t, 0.5 * (X[1:] + X[:-1]), uh, V[1:], bound)        # (nu-1, nv)
+        eu = np.maximum(eu, np.maximum(e[:, 1:], e[:, :-1]))
+        e = _standoff(surface, sign, t, 0.5 * (X[:, 1:] + X[:, :-1]), U[:, 1:], 0.5 * (V[:, 1:] + V[:, :-1]), bound)
+        ev = np.maximum(ev, np.maximum(e[1:], e[:-1]))
+        x00, x10, x01, x11 = X[:-1, :-1], X[1:, :-1], X[:-1, 1:], X[1:, 1:]
+        for p, a, b in (((x00 + x11) / 2, 0.5, 0.5), ((x00 + x10 + x11) / 3, 2 / 3, 1 / 3),
+                        ((x00 + x11 + x01) / 3, 1 / 3, 2 / 3)):
+            ed = np.maximum(ed, _standoff(surface, sign, t, p, u0 + a * du, v0 + b * dv, bound))
+    return eu, ev, ed
+
+
+def _quad_factors(eu, ev, ed, target):
+    """Per quad, the refinement factors (fu, fv) >= 1 that bring it to ``target``.
+
+    The edge sags scale with the square of their step; a diagonal or centroid that stands
+    off e_d with edge sags A (along u) and B (along v) is modelled as A x^2 + B y^2 + C x y
+    (x, y: the fractions of the steps kept, C = e_d - A - B >= 0 the twist), and gets the
+    largest x y on that ellipse (the fewest new facets), no fraction above 1."""
+    fu = np.sqrt(np.maximum(eu / target, 1.0))
+    fv = np.sqrt(np.maximum(ev / target, 1.0))
+    bad = ed > target
+    if bad.any():
+        A, B = eu[bad] + 1e-12 * target, ev[bad] + 1e-12 * target
+        C = np.maximum(ed[bad] - A - B, 0.0)
+        xy = target / (2.0 * np.sqrt(A * B) + C)
+        x = np.sqrt(xy) * (B / A) ** 0.25
+        y = np.sqrt(xy) * (A / B) ** 0.25
+        hi_x, hi_y = x > 1.0, y > 1.0          # that direction is fine as it is: solve for the other
+        y = np.where(hi_x, _root(B, C, A - target), y)
+        x = np.where(hi_y, _root(A, C, B - target), x)
+        x, y = np.clip(x, 1e-3, 1.0), np.clip(y, 1e-3, 1.0)
+        fu[bad] = np.maximum(fu[bad], 1.0 / x)
+        fv[bad] = np.maximum(fv[bad], 1.0 / y)
+    return fu, fv
+
+
+def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
+    """Refine columns / rows until every facet lies within REFINE_TARGET x chord_tol.
+
+    Each round measures the facets (:func:`facet_standoff`) and asks, per grid cell, for the
+    segments that bring its quads to the target (:func:`_quad_factors`); a column takes the
+    most its cells ask for (rows likewise). Refinement has to pay: a cell still above the
+    target after being refined whose stand-off fell by less than two thirds of the promised
+    factor (in log terms: it fell linearly or not at all, as at a crease of the surface or a
+    jump in its offset, which no lattice fixes) is a crease: its requests are withdrawn, and
+    it keeps the counts it started with. So smooth surfaces are refined to the target and
+    creased ones cost at most one round of trial.
+    """
+    target = REFINE_TARGET * chord_tol
+    n0u, n0v = np.array(nu, dtype=int), np.array(nv, dtype=int)
+    nu, nv = n0u.copy(), n0v.copy()
+    want_u = np.broadcast_to(n0u[:, None], (len(n0u), len(n0v))).copy()     # (columns, rows)
+    want_v = np.broadcast_to(n0v[None, :], (len(n0u), len(n0v))).copy()
+    crease = np.zeros(want_u.shape, dtype=bool)
+    prev = None                                                            # (stand-off, nu, nv)
+    for _ in range(_REFINE_ROUNDS):
+        lu, ci = _lattice(u, nu)
+        lv, ri = _lattice(v, nv)
+        eu, ev, ed = facet_standoff(surface, sign, thickness, lu, lv, target)
+        worst = np.maximum(np.maximum(eu, ev), ed)
+        cell = np.maximum.reduceat(np.maximum.reduceat(worst, ci[:-1], axis=0), ri[:-1], axis=1)
+        if prev is not None:
+            e0, pu, pv = prev
+            refined = (nu[:, None] != pu[:, None]) | (nv[None, :] != pv[None, :])
+            paid = cell <= np.exp(np.log(np.maximum(e0, 1e-300)) / 3.0 + 2.0 * np.log(target) / 3.0)
+            new = (e0 > target) & (cell > target) & refined & ~paid & ~crease
+            crease |= new
+            want_u[new], want_v[new] = n0u[np.nonzero(new)[0]], n0v[np.nonzero(new)[1]]
+        over = (cell > target) & ~crease
+        if over.any():
+            fu, fv = _quad_factors(eu, ev, ed, target)
+            ku = np.maximum.reduceat(np.maximum.reduceat(fu, ci[:-1], axis=0), ri[:-1], axis=1)
+            kv = np.maximum.reduceat(np.maximum.reduceat(fv, ci[:-1], axis=0), ri[:-1], axis=1)
+            ask_u = np.ceil(nu[:, None] * ku - 1e-9).astype(int)
+            ask_v = np.ceil(nv[None, :] * kv - 1e-9).astype(int)
+            want_u = np.where(over, np.maximum(want_u, ask_u), want_u)
+            want_v = np.where(over, np.maximum(want_v, ask_v), want_v)
+        new_u = np.minimum(np.maximum(n0u, np.where(crease, 0, want_u).max(axis=1)), MAX_SEGMENTS)
+        new_v = np.minimum(np.maximum(n0v, np.where(crease, 0, want_v).max(axis=0)), MAX_SEGMENTS)
+        if np.array_equal(new_u, nu) and np.array_equal(new_v, nv):
+            break
+        prev = (cell, nu, nv)
+        nu, nv = new_u, new_v
+    return nu, nv
+
+
+def _root(a, b, c):
+    """Positive root of a y^2 + b y + c = 0 (c < 0), elementwise; 1 where there is none (c >= 0)."""
+    disc = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        y = np.where(a > 0, (-b + disc) / (2.0 * np.where(a > 0, a, 1.0)), -c / np.where(b > 0, b, 1.0))
+    return np.where(c < 0, y, 1.0)
+
+
 def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, sign: float,
               chord_tolerance: float) -> Grid:
     """Divide ``surface`` into a Grid (see module docstring)."""
@@ -149,17 +315,7 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     nu = _segments_needed(surface, sign, thickness, u, True, chord_tolerance)
     nv = _segments_needed(surface, sign, thickness, v, False, chord_tolerance)
     nu, nv = _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
-
-    def lattice(breaks, counts):
-        vals = []
-        idx = [0]
-        for i, n in enumerate(counts):
-            a, b = breaks[i], breaks[i + 1]
-            vals.append(a + (b - a) * np.arange(n) / n)
-            idx.append(idx[-1] + n)
-        vals.append(np.array([breaks[-1]]))
-        return np.concatenate(vals), np.array(idx)
-
-    lu, ci = lattice(u, nu)
-    lv, ri = lattice(v, nv)
+    nu, nv = _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
+    lu, ci = _lattice(u, nu)
+    lv, ri = _lattice(v, nv)
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)

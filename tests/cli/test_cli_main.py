@@ -64,7 +64,7 @@ def fake_check(monkeypatch):
     state = {"report": FakeCheckReport(True, {"units": 64, "max_gap_mm": 0.0123456789}, []), "calls": []}
     module = types.ModuleType("brickwork.verify.check")
 
-    def run_check(out_dir, progress=False):
+    def run_check(out_dir, progress=False, workers=1):
         state["calls"].append(out_dir)
         if isinstance(state["report"], Exception):
             raise state["report"]

@@ -148,6 +148,7 @@ def _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tol):
 
 REFINE_TARGET = 1.0    # x chord tolerance: what the measured facets are refined to (the check allows 1.01)
 _REFINE_ROUNDS = 6
+CREASE_MIN = 1.5       # x target: below it a cell is a crease only if refining does not help at all
 _GN_STEPS = 2
 
 
@@ -252,7 +253,8 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
     most its cells ask for (rows likewise). Refinement has to pay: a cell still above the
     target after being refined whose stand-off fell by less than two thirds of the promised
     factor (in log terms: it fell linearly or not at all, as at a crease of the surface or a
-    jump in its offset, which no lattice fixes) is a crease: its requests are withdrawn, and
+    jump in its offset, which no lattice fixes; a cell within CREASE_MIN x the target has only
+    to fall by 3 %) is a crease: its requests are withdrawn, and
     it keeps the counts it started with. So smooth surfaces are refined to the target and
     creased ones cost at most one round of trial.
     """
@@ -272,7 +274,11 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
         if prev is not None:
             e0, pu, pv = prev
             refined = (nu[:, None] != pu[:, None]) | (nv[None, :] != pv[None, :])
-            paid = cell <= np.exp(np.log(np.maximum(e0, 1e-300)) / 3.0 + 2.0 * np.log(target) / 3.0)
+            # a cell well above the target must fall by two thirds of the promised factor; one
+            # just above it (where the counts' rounding decides) only has to fall at all
+            paid = np.where(e0 > CREASE_MIN * target,
+                            cell <= np.exp(np.log(np.maximum(e0, 1e-300)) / 3.0 + 2.0 * np.log(target) / 3.0),
+                            cell < 0.97 * e0)
             new = (e0 > target) & (cell > target) & refined & ~paid & ~crease
             crease |= new
             want_u[new], want_v[new] = n0u[np.nonzero(new)[0]], n0v[np.nonzero(new)[1]]
@@ -318,4 +324,31 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     nu, nv = _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
     lu, ci = _lattice(u, nu)
     lv, ri = _lattice(v, nv)
+    cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
+    if len(cu):
+        lu, ci = _with_creases(lu, u, cu)
+    if len(cv):
+        lv, ri = _with_creases(lv, v, cv)
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)
+
+
+def _with_creases(vals, breaks, creases):
+    """Lattice values with a line on every crease (a polyline corner, a C0 knot), and the
+    index of every break: facets then never straddle a fold (which no density cures),
+    and the offset of the crease line is mitred (:meth:`Shell.mitred`). A crease within a
+    hundredth of a step of a lattice line moves that line onto it (a cell boundary stays)."""
+    vals = np.array(vals, dtype=float)
+    fixed = np.isin(vals, breaks)
+    add = []
+    for c in np.asarray(creases, float):
+        if not (vals[0] < c < vals[-1]):
+            continue
+        k = int(np.searchsorted(vals, c))
+        step = vals[k] - vals[k - 1]
+        near = k if vals[k] - c <= c - vals[k - 1] else k - 1
+        if abs(vals[near] - c) > 1e-2 * step:
+            add.append(c)
+        elif not fixed[near]:
+            vals[near] = c
+    vals = np.unique(np.concatenate([vals, add]))
+    return vals, np.searchsorted(vals, breaks)

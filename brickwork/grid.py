@@ -325,22 +325,76 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     lu, ci = _lattice(u, nu)
     lv, ri = _lattice(v, nv)
     cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
-    if len(cu):
-        lu, ci = _with_creases(lu, u, cu)
-    if len(cv):
-        lv, ri = _with_creases(lv, v, cv)
+    if len(cu) or len(cv):
+        # the deepest offset any solid of a unit reaches (the pocket's top, see unit/void.py)
+        reach = thickness + max(0.1 * thickness, 5.0 * chord_tolerance)
+        if len(cu):
+            lu, ci = _with_creases(lu, u, cu, _keep_out(surface, sign, reach, cu, True))
+        if len(cv):
+            lv, ri = _with_creases(lv, v, cv, _keep_out(surface, sign, reach, cv, False))
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)
 
 
-def _with_creases(vals, breaks, creases):
+def _keep_out(surface, sign, reach, creases, along_u, samples=9):
+    """(k, 2) parameter distances before / after each crease that must hold no lattice line.
+
+    On the side a fold turns towards (a concave fold for the offset), the offsets of the two
+    faces meet at the mitre, ``reach x tan(angle / 2)`` mm short of where each face's own
+    offset would end: a lattice line closer than that to the crease would be offset past
+    the mitre, and the offset facets between them would fold over (a self-intersecting
+    solid). Convex folds need none (their offsets part, and the mitre closes the gap)."""
+    a = np.linspace(0.0, 1.0, samples)
+    out = np.zeros((len(creases), 2))
+    for k, c in enumerate(np.asarray(creases, float)):
+        worst = np.zeros(2)
+        for side, d in enumerate((-1e-7, 1e-7)):
+            pu, pv = (np.full_like(a, c + d), a) if along_u else (a, np.full_like(a, c + d))
+            _, su, sv, n = surface.frame(pu, pv)
+            if side == 0:
+                n_lo, speed_lo, along = n, su if along_u else sv, su if along_u else sv
+            else:
+                n_hi, speed_hi = n, su if along_u else sv
+        cosang = np.clip(np.einsum("ij,ij->i", n_lo, n_hi), -1.0, 1.0)
+        half = 0.5 * np.arccos(cosang)
+        concave = sign * np.einsum("ij,ij->i", n_hi - n_lo, along) < 0
+        depth = np.where(concave, reach * np.tan(np.minimum(half, 1.5)), 0.0)   # mm
+        worst[0] = float(np.max(depth / np.linalg.norm(speed_lo, axis=1)))
+        worst[1] = float(np.max(depth / np.linalg.norm(speed_hi, axis=1)))
+        out[k] = 1.05 * worst
+    return out
+
+
+def _with_creases(vals, breaks, creases, keep_out=None):
     """Lattice values with a line on every crease (a polyline corner, a C0 knot), and the
     index of every break: facets then never straddle a fold (which no density cures),
     and the offset of the crease line is mitred (:meth:`Shell.mitred`). A crease within a
-    hundredth of a step of a lattice line moves that line onto it (a cell boundary stays)."""
+    hundredth of a step of a lattice line moves that line onto it (a cell boundary stays).
+    Lines within ``keep_out`` (:func:`_keep_out`) of a concave crease are dropped."""
     vals = np.array(vals, dtype=float)
     fixed = np.isin(vals, breaks)
+    creases = np.asarray(creases, float)
+    if keep_out is not None:
+        drop = np.zeros(len(vals), bool)
+        for c, (lo, hi) in zip(creases, keep_out):
+            near = lambda x: ((x > c - lo) & (x < c)) | ((x > c) & (x < c + hi))   # noqa: E731
+            drop |= near(vals)
+            clash = np.concatenate([np.asarray(breaks, float)[near(np.asarray(breaks, float))],
+                                    creases[near(creases)]])
+            if clash.size:
+                from .errors import DesignError
+
+                what = "a cell boundary" if np.isin(clash, breaks).any() else "another fold"
+                raise DesignError(
+                    "unit.thickness",
+                    f"the surface folds towards its offset side at parameter {c:.4g} (a polyline corner or "
+                    f"a C0 knot) and {what} lies within thickness x tan(fold / 2) of it (at {clash[0]:.4g}): "
+                    "the back of the units would fold over itself there; use a thinner unit, flip = true, "
+                    "corners of the two curves at the same place along the wall, other rows/columns, or "
+                    "smooth curves (degree 3)")
+        vals = vals[~drop | fixed]
+        fixed = np.isin(vals, breaks)
     add = []
-    for c in np.asarray(creases, float):
+    for c in creases:
         if not (vals[0] < c < vals[-1]):
             continue
         k = int(np.searchsorted(vals, c))

@@ -44,6 +44,7 @@ class Model:
         )
         g = self.grid
         s, _, _, n = self.surface.frame(g.lattice_u[:, None], g.lattice_v[None, :])
+        n = self.shell.mitred(g.lattice_u[:, None], g.lattice_v[None, :], n)   # on crease lines
         if g.closed_u:  # the seam: the last lattice column is the first one, exactly
             s[-1] = s[0]
             n[-1] = n[0]
@@ -136,6 +137,13 @@ class Model:
         lo_v, hi_v = v[0] + db[:, None], v[-1] - dt[:, None]
         Ui = lo_u + su * (hi_u - lo_u)
         Vi = lo_v + sv * (hi_v - lo_v)
+        cu, cv = self.shell.creases      # lattice lines on a crease stay on it (see Shell.mitred)
+        if cu.size:
+            keep = np.isin(u, cu)[:, None, None] & (Ui > lo_u) & (Ui < hi_u)
+            Ui = np.where(keep, u[:, None, None], Ui)
+        if cv.size:
+            keep = np.isin(v, cv)[None, :, None] & (Vi > lo_v) & (Vi < hi_v)
+            Vi = np.where(keep, v[None, :, None], Vi)
         if not (np.isfinite(Ui).all() and np.isfinite(Vi).all()) or (hi_u <= lo_u).any() or (hi_v <= lo_v).any():
             from .errors import DesignError
             from .typology import unit_id

@@ -82,6 +82,11 @@ class Surface:
         """Unit normal (..., 3)."""
         return self.frame(u, v)[3]
 
+    def creases(self):
+        """(u values, v values) of the isocurves along which the surface folds (its normal
+        jumps: polyline corners, knots of full multiplicity), inside (0, 1); none here."""
+        return np.empty(0), np.empty(0)
+
 
 class Reoriented(Surface):
     """A surface with its parameters swapped and/or reversed (swap_uv, reverse_u, reverse_v)."""
@@ -103,6 +108,16 @@ class Reoriented(Surface):
         if self.swap_uv:
             u, v = v, u
         return u, v
+
+    def creases(self):
+        cu, cv = self.inner.creases()
+        if self.swap_uv:
+            cu, cv = cv, cu
+        if self.reverse_u:
+            cu = np.sort(1.0 - cu)
+        if self.reverse_v:
+            cv = np.sort(1.0 - cv)
+        return cu, cv
 
     def _evaluate(self, u, v):
         a, b = self._map(u, v)

@@ -54,6 +54,8 @@ class ArcLengthCurve:
             self._spline = make_interp_spline(t, pts, k=k)
         self._dspline = self._spline.derivative()
         self.points = pts
+        # parameters of the corners of a polyline (inside (0, 1)); none for smooth curves
+        self.breaks = t[1:-1].copy() if k == 1 else np.empty(0)
         if k == 1:
             self._inv = None
             self.length = total

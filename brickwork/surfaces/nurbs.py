@@ -104,6 +104,17 @@ class NurbsSurface(Surface):
         flat = np.ascontiguousarray(xi.reshape(-1, 2), dtype=float)
         return _call_fast(self._fast, flat, _NU[nu]).reshape(xi.shape[:-1] + (4,))
 
+    def creases(self):
+        """Interior knots of multiplicity >= degree (the surface is only C0 there), mapped to [0, 1]."""
+        out = []
+        for knots, deg, (a, b) in ((self.knots_u, self.degree_u, self.domain_u),
+                                   (self.knots_v, self.degree_v, self.domain_v)):
+            inner = knots[deg + 1:len(knots) - deg - 1]
+            vals, counts = np.unique(inner, return_counts=True)
+            c0 = vals[(counts >= deg) & (vals > a) & (vals < b)]
+            out.append((c0 - a) / (b - a))
+        return out[0], out[1]
+
     def _xi(self, u, v):
         """Knot-domain coordinates (..., 2) of broadcastable u, v."""
         (a, b), (c, d) = self.domain_u, self.domain_v

@@ -37,6 +37,13 @@ class TwoCurvesSurface(Surface):
             self._both = make_interp_spline(ud, both, k=3, bc_type="periodic" if bottom.periodic else None)
             self._dboth = self._both.derivative()
 
+    def creases(self):
+        """The corners of polyline curves: S is linear in u between them, so each corner of
+        either curve folds the surface along u = its arc-length parameter."""
+        cu = [c.breaks for c in (self.bottom, self.top) if c.degree == 1]
+        cu = np.unique(np.concatenate(cu)) if cu else np.empty(0)
+        return cu, np.empty(0)
+
     def _evaluate(self, u, v):
         vv = v[..., None]
         return (1 - vv) * self.bottom(u) + vv * self.top(u)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 _H = 1e-6
+_SIDE = 1e-7      # parameter step to either side of a crease for its faces' normals
 
 
 class Shell:
@@ -21,12 +22,43 @@ class Shell:
         self.surface = surface
         self.sign = float(sign)
         self.thickness = float(thickness)
+        cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
+        self.creases = (np.asarray(cu, float), np.asarray(cv, float))
 
     def points(self, u, v, t) -> np.ndarray:
         """X(u, v, t) for broadcastable arrays -> (..., 3)."""
         u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
         s, _, _, n = self.surface.frame(u, v)
-        return s + (self.sign * t)[..., None] * n
+        return s + (self.sign * t)[..., None] * self.mitred(u, v, n)
+
+    def mitred(self, u, v, n) -> np.ndarray:
+        """The offset direction: the unit normal ``n`` of the surface at (u, v), except on a
+        crease line (a polyline corner, a C0 knot; exactly at the parameter the lattice puts
+        there), where one side's normal would offset the corner along that side only, so
+        the facets of the other side and their offsets would cross within a thickness of
+        a concave fold. There the direction is the mitre m with m . n_i = 1 for the normals
+        n_i of the faces meeting at the point: X(u, v, t) then lies t from every one of them."""
+        cu, cv = self.creases
+        if not (cu.size or cv.size):
+            return n
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        on_u = np.isin(u, cu) if cu.size else np.zeros(u.shape, bool)
+        on_v = np.isin(v, cv) if cv.size else np.zeros(v.shape, bool)
+        hit = on_u | on_v
+        if not hit.any():
+            return n
+        n = np.array(n, dtype=float, copy=True)
+        uh, vh = u[hit], v[hit]
+        du = np.where(on_u[hit], _SIDE, 0.0)
+        dv = np.where(on_v[hit], _SIDE, 0.0)
+        sides = [self.surface.normal(uh + a * du, vh + b * dv) for a in (-1.0, 1.0) for b in (-1.0, 1.0)]
+        N = np.stack(sides, axis=-2)                                   # (k, 4, 3)
+        # least-norm m with N m = 1 (two distinct normals: m = (n1 + n2) / (1 + n1 . n2))
+        G = np.einsum("kij,klj->kil", N, N)                            # (k, 4, 4)
+        w = np.linalg.pinv(G, rcond=1e-9) @ np.ones((len(uh), 4, 1))
+        m = np.einsum("kij,kio->kj", N, w)
+        n[hit] = m
+        return n
 
     def gradient_norms(self, u, v, t):
         """(|grad u|, |grad v|) at X(u, v, t): parameter change per millimetre across u / v faces."""

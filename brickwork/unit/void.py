@@ -81,6 +81,8 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
     pu1 = u1 - inset["right"] * gmax_u
     pv0 = v0 + inset["bottom"] * gmax_v
     pv1 = v1 - inset["top"] * gmax_v
+    if model.shell.creases[0].size or model.shell.creases[1].size:
+        pu0, pu1, pv0, pv1 = _clear_of_folds(model, pu0, pu1, pv0, pv1)
     w = width - inset["left"] - inset["right"]
     h = height - inset["bottom"] - inset["top"]
     if void and (pu1 <= pu0 or pv1 <= pv0 or min(w, h) < 2 * wall):
@@ -100,8 +102,66 @@ def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
     the floor, the back face and the top beyond it. Levels (0, 2) are the block that is cut;
     levels (0, 1) are the part of it inside the unit (the removed volume)."""
     g = model.grid
-    m = int(g.col_index[col + 1] - g.col_index[col])
-    n = int(g.row_index[row + 1] - g.row_index[row])
-    U, V = np.meshgrid(np.linspace(pk.u0, pk.u1, m + 1), np.linspace(pk.v0, pk.v1, n + 1), indexing="ij")
+    cu, cv = model.shell.creases
+    if cu.size or cv.size:
+        # a folded surface: the cell's own lattice lines inside the pocket (one on every
+        # crease, see grid._with_creases) and its borders, so the pocket's facets follow the
+        # body's; samples that straddle a fold would be offset along the normals of its two
+        # sides, and within a thickness of a concave fold those offsets cross, leaving a
+        # self-intersecting block (units pinched, or split by slivers)
+        lu = np.asarray(g.lattice_u[g.col_index[col]:g.col_index[col + 1] + 1], float)
+        lv = np.asarray(g.lattice_v[g.row_index[row]:g.row_index[row + 1] + 1], float)
+        su, sv = _inside(lu, pk.u0, pk.u1), _inside(lv, pk.v0, pk.v1)
+    else:
+        m = int(g.col_index[col + 1] - g.col_index[col])
+        n = int(g.row_index[row + 1] - g.row_index[row])
+        su, sv = np.linspace(pk.u0, pk.u1, m + 1), np.linspace(pk.v0, pk.v1, n + 1)
+    U, V = np.meshgrid(su, sv, indexing="ij")
     t = np.array([pk.t_floor, model.thickness, pk.t_top])
     return model.shell.points(U[..., None], V[..., None], t)
+
+
+
+def _inside(lattice: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """``lo``, the lattice values strictly inside (lo, hi) (not within 1e-6 of the span of
+    either end), ``hi``."""
+    gap = 1e-6 * (hi - lo)
+    inner = lattice[(lattice > lo + gap) & (lattice < hi - gap)]
+    return np.concatenate([[lo], inner, [hi]])
+
+
+def _keep_outs(model):
+    """Per crease direction, (creases, (k, 2) keep-out before / after): see grid._keep_out."""
+    cached = model.__dict__.get("_keep_outs")
+    if cached is None:
+        from ..grid import _keep_out
+
+        T = model.thickness
+        reach = T + max(0.1 * T, 5.0 * model.design.unit.chord_tolerance)
+        cached = tuple((c, _keep_out(model.surface, model.sign, reach, c, along) if c.size else np.zeros((0, 2)))
+                       for c, along in zip(model.shell.creases, (True, False)))
+        model.__dict__["_keep_outs"] = cached
+    return cached
+
+
+def _clear_of_folds(model, u0, u1, v0, v1):
+    """Pocket borders moved out of the zone beside a concave fold where no lattice line may
+    lie (its offset would pass the mitre): each border moves onto the crease or to the
+    zone's far edge, whichever shrinks the pocket."""
+    (cu, ku), (cv, kv) = _keep_outs(model)
+
+    def clear(lo, hi, creases, keep):
+        for c, (a, b) in zip(creases, keep):
+            if c - a < lo < c:
+                lo = c
+            elif c < lo < c + b:
+                lo = c + b
+            if c < hi < c + b:
+                hi = c
+            elif c - a < hi < c:
+                hi = c - a
+        return lo, hi
+
+    u0, u1 = clear(u0, u1, cu, ku)
+    v0, v1 = clear(v0, v1, cv, kv)
+    return u0, u1, v0, v1

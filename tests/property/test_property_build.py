@@ -137,9 +137,9 @@ BULK_SHARDS = sum(n for n, _ in BULK.values())
 # design whose every check failure matches one of these is counted as "known failure" (it does
 # not count toward BULK_MIN_OK); any other failure fails the test.
 KNOWN_BULK_FAILURES = {
-    # pinched-mesh-two-curves-02.toml: the unit builder gives up (GeometryError, a crash here)
-    "pinched-mesh": re.compile(r"^GeometryError\('unit \w+: the mesh is not closed after float32 rounding"),
-    # unit-fell-apart-two-curves-02.toml: likewise (GeometryError from brickwork/unit/builder.py)
+    # unit-fell-apart-two-curves-03.toml: the unit builder gives up (GeometryError, a crash here).
+    # (pinched-mesh-two-curves-02/03 and unit-fell-apart-two-curves-02, the pocket crossing itself
+    # at a concave polyline corner, are fixed: their class is gone)
     "fell-apart": re.compile(r"^GeometryError\('unit \w+: the unit fell apart into \d+ pieces"),
 }
 

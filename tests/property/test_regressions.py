@@ -17,11 +17,8 @@ DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
 KNOWN_FAILURES: dict[str, str] = {
-    "pinched-mesh-two-curves-02.toml":
-        "crashed in build: GeometryError('unit A1: the mesh is not closed after float32 rounding "
-        "(a pinched edge), whatever the notch construction; try other rows/columns')",
-    "unit-fell-apart-two-curves-02.toml":
-        "crashed in build: GeometryError('unit A1: the unit fell apart into 2 pieces (a notch, pocket or "
+    "unit-fell-apart-two-curves-03.toml":
+        "crashed in build: GeometryError('unit B1: the unit fell apart into 2 pieces (a notch, pocket or "
         "label cut through it), whatever the notch construction; try other rows/columns')",
 }
 

@@ -32,6 +32,7 @@ Usage::
     .venv/bin/python bench/bench_forms.py                           # 10,000 units, 2 workers, 3 reps
     .venv/bin/python bench/bench_forms.py --units 2000 --reps 2
     .venv/bin/python bench/bench_forms.py --memory-n 1000,10000,50000 --forms two-curves
+    .venv/bin/python bench/bench_forms.py --profile surface 500     # where a unit's time goes
 
 Exit status: 0 when NURBS / two-curves <= 1.5 (throughput mode) or every
 memory figure at 10,000 units or more is at most 1 GiB (memory mode), else 1.
@@ -51,6 +52,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -269,6 +272,47 @@ def memory(sizes: list[int], workers: list[int], forms: list[str]) -> int:
     return 0 if ok else 1
 
 
+def profile(form: str, units: int, top: int = 25) -> int:
+    """cProfile of one 1-worker build in this process; the surface evaluation's share of a unit."""
+    import cProfile
+    import pstats
+
+    from brickwork.deliverables import WRITERS
+    from brickwork.design import load_design
+    from brickwork.model import Model
+    from brickwork.pipeline import build
+
+    rows, columns = grid_for(units)
+    tmp = Path(tempfile.mkdtemp(prefix="brickwork-bench-forms-"))
+    try:
+        (tmp / "wall.toml").write_text(design_text(form, rows, columns))
+        design = load_design(tmp / "wall.toml", {"max_units": max(units, 1)})
+        g = Model.from_design(design).grid
+        print(f"{form}: lattice {g.lattice_u.size} x {g.lattice_v.size} samples; segments per column "
+              f"{np.diff(g.col_index).min()}-{np.diff(g.col_index).max()}, per row "
+              f"{np.diff(g.row_index).min()}-{np.diff(g.row_index).max()}")
+        prof = cProfile.Profile()
+        prof.enable()
+        build(design, tmp / "out", workers=1, progress=False, skip=frozenset(n for n, _ in WRITERS))
+        prof.disable()
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    st = pstats.Stats(prof)
+    cum = {}
+    for (path, _, name), (_, calls, _, ct, _) in st.stats.items():
+        if name in ("derivatives", "frame", "_build_unit", "joint", "notch_pieces", "_offset_hull") \
+                and ("surfaces" in path or "unit" in path):
+            key = f"{Path(path).stem}.{name}"
+            c0, t0 = cum.get(key, (0, 0.0))
+            cum[key] = (c0 + calls, t0 + ct)
+    unit = sum(t for k, (_, t) in cum.items() if k.endswith("_build_unit")) or 1.0
+    for k, (calls, t) in sorted(cum.items()):
+        print(f"  {k:28s} {calls:7d} calls  {1e6 * t / max(calls, 1):8.1f} us/call  "
+              f"{100 * t / unit:5.1f} % of _build_unit")
+    st.sort_stats("tottime").print_stats(top)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--units", type=int, default=10_000, help="units per wall (default 10000)")
@@ -277,6 +321,8 @@ def main(argv=None) -> int:
     ap.add_argument("--memory-n", default=None, metavar="N,N,...",
                     help="measure peak memory at these unit counts instead of throughput")
     ap.add_argument("--forms", default=",".join(FORMS), help="forms of the memory builds (default both)")
+    ap.add_argument("--profile", nargs=2, metavar=("FORM", "UNITS"),
+                    help="cProfile one 1-worker build of FORM in this process (time shares, not speed)")
     ap.add_argument("--child", nargs=3, metavar=("FORM", "UNITS", "WORKERS"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
@@ -285,6 +331,8 @@ def main(argv=None) -> int:
         signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
         print(json.dumps(child(a.child[0], int(a.child[1]), int(a.child[2]))))
         return 0
+    if a.profile:
+        return profile(a.profile[0], int(a.profile[1]))
     workers = sorted({int(w) for w in a.workers.split(",") if w.strip()})
     print(f"code: commit {_commit()}; python {sys.version.split()[0]}")
     if a.memory_n:

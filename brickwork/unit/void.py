@@ -85,6 +85,15 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
         pu0, pu1, pv0, pv1 = _clear_of_folds(model, pu0, pu1, pv0, pv1)
     w = width - inset["left"] - inset["right"]
     h = height - inset["bottom"] - inset["top"]
+    if pu1 > pu0 and pv1 > pv0:
+        # the label is laid out in mm around the box's centre and mapped with the gradients
+        # there (builder._label_solid): the room it has is the box's parameter span at that
+        # scale. Where the surface speed varies over the cell (the insets above use the
+        # slowest), that is less than the metric estimate, and a label sized by the latter
+        # ran past the pocket's walls (sealed cavities under the floor).
+        gc_u, gc_v = model.shell.gradient_norms(0.5 * (pu0 + pu1), 0.5 * (pv0 + pv1), t_floor)
+        w = min(w, (pu1 - pu0) / float(gc_u))
+        h = min(h, (pv1 - pv0) / float(gc_v))
     if void and (pu1 <= pu0 or pv1 <= pv0 or min(w, h) < 2 * wall):
         raise DesignError(
             "unit.void",

@@ -136,11 +136,10 @@ BULK_SHARDS = sum(n for n, _ in BULK.values())
 # Failures already saved in tests/designs/ (strict xfail in test_regressions.py): a generated
 # design whose every check failure matches one of these is counted as "known failure" (it does
 # not count toward BULK_MIN_OK); any other failure fails the test.
-KNOWN_BULK_FAILURES = {
-    # unit-fell-apart-two-curves-03.toml: the unit builder gives up (GeometryError, a crash here).
-    # (pinched-mesh-two-curves-02/03 and unit-fell-apart-two-curves-02, the pocket crossing itself
-    # at a concave polyline corner, are fixed: their class is gone)
-    "fell-apart": re.compile(r"^GeometryError\('unit \w+: the unit fell apart into \d+ pieces"),
+KNOWN_BULK_FAILURES: dict = {
+    # (empty. Fixed: pinched-mesh-two-curves-02/03 and unit-fell-apart-two-curves-02, the pocket
+    # crossing itself at a concave polyline corner; unit-fell-apart-two-curves-03, a label sized
+    # past its pocket. Add a class here only with its saved design.)
 }
 
 

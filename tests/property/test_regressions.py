@@ -17,9 +17,6 @@ DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 # file name -> reason (the failure observed when the design was saved)
 KNOWN_FAILURES: dict[str, str] = {
-    "unit-fell-apart-two-curves-03.toml":
-        "crashed in build: GeometryError('unit B1: the unit fell apart into 2 pieces (a notch, pocket or "
-        "label cut through it), whatever the notch construction; try other rows/columns')",
 }
 
 

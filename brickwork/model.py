@@ -42,17 +42,75 @@ class Model:
             self.surface, design.grid.rows, design.grid.columns, design.grid.spacing,
             self.thickness, self.sign, design.unit.chord_tolerance,
         )
-        g = self.grid
-        s, _, _, n = self.surface.frame(g.lattice_u[:, None], g.lattice_v[None, :])
-        n = self.shell.mitred(g.lattice_u[:, None], g.lattice_v[None, :], n)   # on crease lines
-        if g.closed_u:  # the seam: the last lattice column is the first one, exactly
-            s[-1] = s[0]
-            n[-1] = n[0]
-        self.inner = s
-        self.outer = s + self.sign * self.thickness * n
         # mortar joint / print oversize: each unit gives up half of it on every side it
         # shares with a neighbour, so the assembly keeps its design size
         self.joint_gap = float(getattr(design.printer, "joint_gap", 0.0) or 0.0)
+
+    # -- the sample lattice -------------------------------------------------
+    # Evaluated where it is needed: a worker evaluates the cells it builds (its memory does
+    # not grow with the grid), whole-lattice figures run over blocks of columns, and the
+    # full arrays (``inner``, ``outer``) exist only for what needs them all (the check).
+    # A point's value does not depend on the batch it is evaluated in (every evaluation is
+    # per point), so neighbours share their interface points exactly.
+
+    _BLOCK_POINTS = 1 << 16
+
+    def _lattice(self, i0: int, i1: int, j0: int, j1: int):
+        """(inner, outer) lattice points of lattice lines i0..i1 x j0..j1 (inclusive)."""
+        g = self.grid
+        u = np.array(g.lattice_u[i0:i1 + 1], dtype=float)
+        v = np.asarray(g.lattice_v[j0:j1 + 1], dtype=float)
+        if g.closed_u and i1 == len(g.lattice_u) - 1:
+            u[-1] = g.lattice_u[0]      # the seam: the last lattice column is the first one, exactly
+        s, _, _, n = self.surface.frame(u[:, None], v[None, :])
+        n = self.shell.mitred(u[:, None], v[None, :], n)   # on crease lines
+        return s, s + self.sign * self.thickness * n
+
+    def column_blocks(self):
+        """Yield (c0, c1, inner, outer): the lattice of columns c0..c1-1 (lattice lines
+        col_index[c0]..col_index[c1] inclusive, every row), a few tens of thousands of
+        points at a time."""
+        g = self.grid
+        if "inner" in self.__dict__:
+            yield 0, g.columns, self.inner, self.outer
+            return
+        nv = len(g.lattice_v)
+        ci = np.asarray(g.col_index)
+        c0 = 0
+        while c0 < g.columns:
+            c1 = c0 + 1
+            while c1 < g.columns and (ci[c1 + 1] - ci[c0] + 1) * nv <= self._BLOCK_POINTS:
+                c1 += 1
+            inner, outer = self._lattice(int(ci[c0]), int(ci[c1]), 0, nv - 1)
+            yield c0, c1, inner, outer
+            c0 = c1
+
+    @cached_property
+    def inner(self) -> np.ndarray:
+        """(nu, nv, 3) lattice points on the design surface (t = 0), the whole grid."""
+        self._full_lattice()
+        return self.__dict__["inner"]
+
+    @cached_property
+    def outer(self) -> np.ndarray:
+        """(nu, nv, 3) lattice points on the offset surface (t = thickness), the whole grid."""
+        self._full_lattice()
+        return self.__dict__["outer"]
+
+    def _full_lattice(self):
+        ci = self.grid.col_index
+        parts = [(inner, outer) for _, _, inner, outer in self.column_blocks()]
+        # blocks share their boundary lattice line: keep it once
+        first = [p[0][:-1] for p in parts[:-1]] + [parts[-1][0]]
+        second = [p[1][:-1] for p in parts[:-1]] + [parts[-1][1]]
+        assert sum(len(x) for x in first) == int(ci[-1]) + 1
+        self.__dict__["inner"] = np.concatenate(first)
+        self.__dict__["outer"] = np.concatenate(second)
+
+    @cached_property
+    def reach(self) -> float:
+        """Largest |coordinate| of the lattice (mm)."""
+        return max(float(max(np.abs(a).max(), np.abs(b).max())) for _, _, a, b in self.column_blocks())
 
     @classmethod
     def from_design(cls, design) -> "Model":
@@ -104,9 +162,12 @@ class Model:
                 lat = cache[(row, col)] = self._inset_lattice(row, col)
             return lat
         g = self.grid
-        i0, i1 = g.col_index[col], g.col_index[col + 1]
-        j0, j1 = g.row_index[row], g.row_index[row + 1]
-        return np.stack([self.inner[i0:i1 + 1, j0:j1 + 1], self.outer[i0:i1 + 1, j0:j1 + 1]], axis=2)
+        i0, i1 = int(g.col_index[col]), int(g.col_index[col + 1])
+        j0, j1 = int(g.row_index[row]), int(g.row_index[row + 1])
+        if "inner" in self.__dict__:
+            return np.stack([self.inner[i0:i1 + 1, j0:j1 + 1], self.outer[i0:i1 + 1, j0:j1 + 1]], axis=2)
+        inner, outer = self._lattice(i0, i1, j0, j1)
+        return np.stack([inner, outer], axis=2)
 
     def _inset_lattice(self, row: int, col: int) -> np.ndarray:
         """The cell's lattice with each interface side moved into the cell by joint_gap / 2.
@@ -165,5 +226,9 @@ class Model:
 
     @cached_property
     def bbox_diagonal(self) -> float:
-        pts = np.concatenate([self.inner.reshape(-1, 3), self.outer.reshape(-1, 3)])
-        return float(np.linalg.norm(pts.max(0) - pts.min(0)))
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for _, _, a, b in self.column_blocks():
+            for pts in (a, b):
+                lo = np.minimum(lo, pts.reshape(-1, 3).min(0))
+                hi = np.maximum(hi, pts.reshape(-1, 3).max(0))
+        return float(np.linalg.norm(hi - lo))

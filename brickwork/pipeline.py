@@ -159,7 +159,7 @@ def _check_tolerance(model):
     """A clearance below printer and float32 STL precision cannot be made or verified."""
     d = model.design
     tol = d.connectors.tolerance
-    reach = float(max(np.abs(model.inner).max(), np.abs(model.outer).max())) / factor(d.output_units)
+    reach = model.reach / factor(d.output_units)
     ulp = float(np.spacing(np.float32(reach))) * factor(d.output_units)
     least = max(MIN_TOLERANCE_MM, 50.0 * ulp)
     if tol < least:

@@ -212,14 +212,17 @@ def _lattice_extents(model):
     g = model.grid
     if g.closed_u:
         return None
-    ci, ri = np.asarray(g.col_index), np.asarray(g.row_index)
-    out = []
-    for red, pick in ((np.minimum, np.minimum(model.inner, model.outer)),
-                      (np.maximum, np.maximum(model.inner, model.outer))):
-        # per cell, lattice lines ci[k]..ci[k+1] inclusive (reduceat stops before ci[k+1])
-        a = red(red.reduceat(pick, ci[:-1], axis=0), pick[ci[1:]])
-        out.append(red(red.reduceat(a, ri[:-1], axis=1), a[:, ri[1:]]))
-    return -np.sort(-(out[1] - out[0]), axis=-1)
+    ri = np.asarray(g.row_index)
+    blocks = []
+    for c0, c1, inner, outer in model.column_blocks():      # lattice lines col_index[c0..c1]
+        ci = np.asarray(g.col_index[c0:c1 + 1]) - g.col_index[c0]
+        out = []
+        for red, pick in ((np.minimum, np.minimum(inner, outer)), (np.maximum, np.maximum(inner, outer))):
+            # per cell, lattice lines ci[k]..ci[k+1] inclusive (reduceat stops before ci[k+1])
+            a = red(red.reduceat(pick, ci[:-1], axis=0), pick[ci[1:]])
+            out.append(red(red.reduceat(a, ri[:-1], axis=1), a[:, ri[1:]]))
+        blocks.append(out[1] - out[0])
+    return -np.sort(-np.concatenate(blocks), axis=-1)
 
 
 def refuse_oversized(model) -> None:

@@ -48,16 +48,17 @@ MAX_SECTIONS = 24
 
 def cell_sizes(model):
     """(smallest cell length along u, smallest height along v) in mm, over all cells and both faces."""
-    inner, outer = model.inner, model.outer
     g = model.grid
     lengths, heights = [], []
-    for pts in (inner, outer):
-        du = np.linalg.norm(np.diff(pts, axis=0), axis=-1)  # (nu-1, nv)
-        dv = np.linalg.norm(np.diff(pts, axis=1), axis=-1)  # (nu, nv-1)
-        cu = np.add.reduceat(du, g.col_index[:-1], axis=0)  # (columns, nv)
-        cv = np.add.reduceat(dv, g.row_index[:-1], axis=1)  # (nu, rows)
-        lengths.append(cu.min())
-        heights.append(cv.min())
+    for c0, c1, inner, outer in model.column_blocks():     # lattice lines col_index[c0..c1]
+        ci = np.asarray(g.col_index[c0:c1]) - g.col_index[c0]
+        for pts in (inner, outer):
+            du = np.linalg.norm(np.diff(pts, axis=0), axis=-1)  # (block-1, nv)
+            dv = np.linalg.norm(np.diff(pts, axis=1), axis=-1)  # (block, nv-1)
+            cu = np.add.reduceat(du, ci, axis=0)                # (columns of the block, nv)
+            cv = np.add.reduceat(dv, g.row_index[:-1], axis=1)  # (block, rows)
+            lengths.append(cu.min())
+            heights.append(cv.min())
     return float(min(lengths)), float(min(heights))
 
 

@@ -84,6 +84,7 @@ def _build_batch(task):
     _MODEL.__dict__.pop("_joints", None)
     _MODEL.__dict__.pop("_insertion", None)
     _MODEL.__dict__.pop("_tab_solids", None)
+    _MODEL.__dict__.pop("_inset_lattices", None)      # (designs with a joint gap)
     from .export.manifest import dumps_unit
 
     k3 = factor(_MODEL.design.output_units) ** 3

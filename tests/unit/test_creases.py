@@ -85,6 +85,11 @@ def test_polyline_wall_builds_and_checks(tmp_path):
     report = run_check(out)
     assert report.ok, report.failures[:5]
     assert report.figures["solids"]["ok"]
+    # the back of a folded wall is each strip's offset sheet, meeting the next at the mitre:
+    # measured against that, the facets are within the chord tolerance (no warning)
+    surf = report.figures["surface"]
+    assert surf["facets_measured"]["back"] > 0
+    assert surf["worst_back"] <= surf["chord_tolerance"] and not report.warnings, report.warnings
 
 
 def test_nurbs_c0_knots_are_creases():

@@ -329,10 +329,33 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
         # the deepest offset any solid of a unit reaches (the pocket's top, see unit/void.py)
         reach = thickness + max(0.1 * thickness, 5.0 * chord_tolerance)
         if len(cu):
+            cu = _significant(surface, reach, cu, True)
             lu, ci = _with_creases(lu, u, cu, _keep_out(surface, sign, reach, cu, True))
         if len(cv):
+            cv = _significant(surface, reach, cv, False)
             lv, ri = _with_creases(lv, v, cv, _keep_out(surface, sign, reach, cv, False))
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)
+
+
+def _fold_angles(surface, creases, along_u, samples=9):
+    """(k,) largest angle (rad) between the normals on either side of each crease."""
+    a = np.linspace(0.0, 1.0, samples)
+    out = np.zeros(len(creases))
+    for k, c in enumerate(np.asarray(creases, float)):
+        n = []
+        for d in (-1e-7, 1e-7):
+            pu, pv = (np.full_like(a, c + d), a) if along_u else (a, np.full_like(a, c + d))
+            n.append(surface.normal(pu, pv))
+        out[k] = float(np.arccos(np.clip(np.einsum("ij,ij->i", n[0], n[1]), -1.0, 1.0)).max())
+    return out
+
+
+def _significant(surface, reach, creases, along_u):
+    """The creases whose fold matters: an offset of ``reach`` mm moves the mitre by at least a
+    micrometre (a polyline point that is nearly on a straight stretch folds by far less, and
+    taking it as a crease would only put lines, and clashes, where there is nothing to fold)."""
+    creases = np.asarray(creases, float)
+    return creases[reach * np.tan(0.5 * _fold_angles(surface, creases, along_u)) >= 1e-3]
 
 
 def _keep_out(surface, sign, reach, creases, along_u, samples=9):

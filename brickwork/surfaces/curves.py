@@ -55,7 +55,12 @@ class ArcLengthCurve:
         self._dspline = self._spline.derivative()
         self.points = pts
         # parameters of the corners of a polyline (inside (0, 1)); none for smooth curves
-        self.breaks = t[1:-1].copy() if k == 1 else np.empty(0)
+        self.breaks = np.empty(0)
+        if k == 1 and n > 2:       # corners that turn (a point on a straight stretch is none)
+            e = np.diff(pts, axis=0)
+            e /= np.linalg.norm(e, axis=1, keepdims=True)
+            turn = np.linalg.norm(np.cross(e[:-1], e[1:]), axis=1) + np.maximum(-np.einsum("ij,ij->i", e[:-1], e[1:]), 0)
+            self.breaks = t[1:-1][turn > 1e-9].copy()
         if k == 1:
             self._inv = None
             self.length = total

@@ -42,6 +42,8 @@ class TwoCurvesSurface(Surface):
         either curve folds the surface along u = its arc-length parameter."""
         cu = [c.breaks for c in (self.bottom, self.top) if c.degree == 1]
         cu = np.unique(np.concatenate(cu)) if cu else np.empty(0)
+        if cu.size > 1:     # corners of both curves at the same place are one fold line
+            cu = cu[np.concatenate([[True], np.diff(cu) > 1e-6])]
         return cu, np.empty(0)
 
     def _evaluate(self, u, v):

@@ -200,6 +200,20 @@ def facet_standoff(surface, sign, thickness, lu, lv, bound=0.0):
     sample's parameters, not projected).
     """
     lu, lv = np.asarray(lu, float), np.asarray(lv, float)
+    # in blocks of lattice columns (every value is per point: the same figures), so the
+    # measurement's temporaries stay a few MiB however large the grid
+    step = max(1, _STANDOFF_BLOCK // max(len(lv), 1))
+    if len(lu) - 1 > step:
+        parts = [_facet_standoff(surface, sign, thickness, lu[i:i + step + 1], lv, bound)
+                 for i in range(0, len(lu) - 1, step)]
+        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
+    return _facet_standoff(surface, sign, thickness, lu, lv, bound)
+
+
+_STANDOFF_BLOCK = 1 << 14      # lattice points per block of facet_standoff
+
+
+def _facet_standoff(surface, sign, thickness, lu, lv, bound):
     U, V = np.meshgrid(lu, lv, indexing="ij")
     s, _, _, n = surface.frame(U, V)
     du, dv = np.diff(lu)[:, None], np.diff(lv)[None, :]

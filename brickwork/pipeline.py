@@ -101,7 +101,7 @@ def _build_batch(task):
         })
         # the manifest text is rendered here, in the worker; the build keeps the figures
         out.append(UnitLine(e["order"], dumps_unit(e), e["typology"], e["volume"], e["removed"]["void"],
-                            e["removed"]["label"], e["removed"]["notch"] - e["tab_volume"]))
+                            e["removed"]["label"], e["removed"]["notch"] - e["tab_volume"], u.cell_volume))
     return out
 
 
@@ -116,6 +116,7 @@ class UnitLine:
     void: float
     label: float
     notch_clearance: float    # notch material removed beyond the tab that fills it
+    cell_volume: float = 0.0  # mm^3 of the unit's nominal cell (summed into the shell volume)
 
 
 def manifest_entry(model, k3: float, e: dict) -> dict:
@@ -548,15 +549,15 @@ class _Totals:
     """Keeps the running totals of the units built (and the header of the manifest)."""
 
     def __init__(self, model, design):
-        from .unit.block import signed_volume
-
         self.model = model
         self.k3 = factor(design.output_units) ** 3
         self.written = 0
         self.counts = {t: 0 for t in TYPOLOGIES}
         g = model.grid
-        shell = sum(signed_volume(*model.cell_mesh(r, c)) for r in range(g.rows) for c in range(g.columns))
-        self.totals = {"units": 0, "volume": 0.0, "shell_volume": shell / self.k3, "removed_void": 0.0,
+        # the nominal cells' volumes come with the units (the workers have the cells at hand)
+        # and are summed in placement order, as they always were
+        self.cells = np.zeros(g.rows * g.columns)
+        self.totals = {"units": 0, "volume": 0.0, "shell_volume": 0.0, "removed_void": 0.0,
                        "removed_label": 0.0, "notch_clearance": 0.0}
 
     def add(self, e: UnitLine) -> UnitLine:
@@ -568,12 +569,14 @@ class _Totals:
         # notch material removed beyond the tab that fills it: clearances and insertion paths
         t["notch_clearance"] += e.notch_clearance
         self.counts[e.typology] += 1
+        self.cells[e.order] = e.cell_volume
         return e
 
     def header(self, design_dict: dict) -> dict:
         from .unit.connectors import connector_sizes
 
         model, g = self.model, self.model.grid
+        self.totals["shell_volume"] = sum(self.cells.tolist()) / self.k3
         p, root = connector_sizes(model)
         ring = None
         if g.closed_u:

@@ -42,6 +42,7 @@ class UnitResult:
     bbox: tuple
     removed: dict             # mm^3: void, label, notch_clearance
     tab_volume: float         # mm^3 of this unit's tabs beyond its cell
+    cell_volume: float        # mm^3 of its nominal cell (the body before connectors)
     labelled: bool
     insertion_direction: tuple
     tabs: tuple               # ((side, receiver id), ...)
@@ -354,6 +355,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     if not ok.all() and _components(f32, len(uniq)) != 1:
         raise _Pinched("the float32 mesh is not one solid")
     v_final = np.ascontiguousarray(uniq, dtype=np.float32)
+    body_volume = signed_volume(v, f)
     vol_out = signed_volume(v_final.astype(np.float64), f32)
     dirn = insertion_direction(model, row, col)
     return UnitResult(
@@ -362,7 +364,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         vertices=v_final, faces=f32.astype(np.int32), volume=vol_out,
         bbox=(tuple(map(float, v_final.min(0))), tuple(map(float, v_final.max(0)))),
         removed={"void": void_volume, "label": label_volume,
-                 "notch_clearance": signed_volume(v, f) + tab_volume - vol_final - void_volume - label_volume},
-        tab_volume=tab_volume, labelled=labelled,
+                 "notch_clearance": body_volume + tab_volume - vol_final - void_volume - label_volume},
+        tab_volume=tab_volume, cell_volume=body_volume, labelled=labelled,
         insertion_direction=tuple(float(x) for x in dirn), tabs=tuple(tabs),
     )

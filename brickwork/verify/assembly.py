@@ -15,6 +15,12 @@ stretch where tabs travel inside their notches).
 
 A sample penetrates when the intersection volume exceeds 1e-9 x the smaller of
 the two unit volumes (the tolerance of the overlap check). All lengths in mm.
+
+The path as a whole is tested exactly, so nothing can pass between two samples: the
+region X sweeps from the first sample to the last is X there and the prisms of its faces
+that face the way it goes (:func:`swept_volume_in`), and its intersection with Y must stay
+below the same limit. The samples run only for a pair that fails it: they say where on
+the path and how deep (the figures), or that the collision lies between them.
 """
 
 from __future__ import annotations
@@ -59,6 +65,39 @@ def surrounding(cells: dict[tuple[int, int], str], row: int, col: int, rows: int
                 closed_u: bool) -> list[str]:
     """Ids in the 8 cells around (row, col), columns wrapping when ``closed_u``; each once."""
     return cells_around(cells, row, col, rows, columns, closed_u)
+
+
+def swept_volume_in(xm, w, ym) -> float:
+    """An upper bound (mm^3) of the volume of Y that X enters while it moves from where it is
+    by the vector ``w``, and exact when X's path is clear (0 then, or float noise).
+
+    The region a solid sweeps under a translation by w is the solid itself and the prisms
+    (triangle, triangle + w) of its faces whose outward normal has n . w > 0 (faces parallel
+    to w sweep no volume). Each prism is tested against Y on its own (Y is the trimmed part
+    near X: a few dozen triangles, so ~0.02 ms each); their sum bounds the volume of the union.
+    """
+    from manifold3d import Manifold
+
+    mesh = xm.to_mesh()
+    V = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+    F = np.asarray(mesh.tri_verts, dtype=np.int64)
+    total = max((xm ^ ym).volume(), 0.0)
+    if not len(F):
+        return total
+    T = V[F]
+    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    wl = float(np.linalg.norm(w))
+    lead = n @ w > 1e-9 * np.linalg.norm(n, axis=1) * wl
+    if not lead.any():
+        return total
+    ylo, yhi = (np.asarray(b, dtype=np.float64) for b in np.split(np.asarray(ym.bounding_box()), 2))
+    for tri in T[lead]:
+        pts = np.concatenate([tri, tri + w])
+        if np.any(pts.max(0) < ylo) or np.any(pts.min(0) > yhi):
+            continue
+        prism = Manifold.hull_points(pts)
+        total += max((prism ^ ym).volume(), 0.0)
+    return total
 
 
 def _trim(m, box, region, margin):
@@ -166,7 +205,8 @@ def check_assembly(
         if u.V is not None and len(u.V):
             boxes[u.id] = (u.V.min(0), u.V.max(0))
 
-    checked = insertable = pairs_checked = 0
+    checked = insertable = pairs_checked = swept_pairs = 0
+    swept_worst = 0.0
     worst = 0.0
     worst_depth = 0.0
     worst_desc = None
@@ -220,7 +260,14 @@ def check_assembly(
             ym, (ylo_t, yhi_t) = _trim(y.manifold, (ylo, yhi), x_sweep, margin)
             if xm is None or ym is None:
                 continue
-            for s in samples:
+            # The whole path at once, exactly: the region X sweeps from s = s0 to the far end
+            # is X(s0) and the prisms of its faces that face the way it goes out; it must not
+            # enter Y (an upper bound of the volume it would, :func:`swept_volume_in`). Only a
+            # pair that fails it is sampled, for where and how deep.
+            swept_pairs += 1
+            sv = swept_volume_in(xm.translate((-samples[0] * d).tolist()), -(samples[-1] - samples[0]) * d, ym)
+            swept_worst = max(swept_worst, sv / max(min(x.volume, y.volume), 1e-300))
+            for s in (samples if sv > limit else ()):
                 shift = -s * d
                 lo = np.maximum(xlo_t + shift, ylo_t)
                 hi = np.minimum(xhi_t + shift, yhi_t)
@@ -239,12 +286,22 @@ def check_assembly(
                     pair_worst = (ratio, s, vol, _mean_depth(inter, vol))
                 if vol > limit and first is None:
                     first = (s, vol)
+            if sv > limit and first is None:
+                first = (float("nan"), sv)
             if pair_worst[0] > worst:
                 worst = pair_worst[0]
                 worst_depth = pair_worst[3]
                 worst_desc = (f"{x.id} into {y.id} at s={pair_worst[1]:.4g} mm "
                               f"({pair_worst[2]:.3g} mm^3, mean depth {pair_worst[3]:.2g} mm)")
-            if first is not None:
+            if first is not None and math.isnan(first[0]):       # only the swept test saw it
+                ok = False
+                failing.append(f"{x.id} hits {y.id} between samples")
+                failures.append(
+                    f"assembly: {x.id} enters {y.id} on its way in along its insertion direction "
+                    f"{np.round(d, 4).tolist()} between the sampled positions: the region it sweeps "
+                    f"from s={samples[0]:.4g} to {samples[-1]:.4g} mm holds up to {first[1]:.3g} mm^3 of "
+                    f"{y.id} (limit {PENETRATION_REL_TOL:g} of the smaller unit)")
+            elif first is not None:
                 ok = False
                 s, vol = first
                 failing.append(f"{x.id} hits {y.id} at s={s:.4g}mm")
@@ -265,9 +322,11 @@ def check_assembly(
         "worst_intersection_ratio": worst,
         "worst_intersection_depth": worst_depth,
         "worst_intersection": worst_desc,
+        "swept_pairs": swept_pairs,
+        "worst_swept_ratio": swept_worst,
         "failing": failing,
     }
     return figures, failures
 
 
-__all__ = ["check_assembly", "insertion_samples", "placement_sequence", "surrounding"]
+__all__ = ["check_assembly", "insertion_samples", "placement_sequence", "surrounding", "swept_volume_in"]

@@ -179,6 +179,8 @@ def merge_assembly(results):
              "worst_intersection_ratio": worst,
              "worst_intersection_depth": other["worst_intersection_depth"] if other else 0.0,
              "worst_intersection": other["worst_intersection"] if other else None,
+             "swept_pairs": sum(f.get("swept_pairs", 0) for f in figs),
+             "worst_swept_ratio": max((f.get("worst_swept_ratio", 0.0) for f in figs), default=0.0),
              "failing": [x for f in figs for x in f["failing"]]},
             [x for _, fail in results for x in fail])
 

@@ -139,3 +139,44 @@ def test_sideways_insertion_into_left_neighbour_fails(standard_wall, tmp_path):
     assert fig["units_insertable"] == 63
     assert any(f.startswith(f"C4 hits {left['id']} at s=") for f in fig["failing"]), fig["failing"]
     assert all(f.startswith("assembly: C4 ") for f in _fails(rep))
+
+
+# --- the swept test: nothing passes between two samples -------------------------------
+
+def _box_unit(uid, row, col, lo, hi, order, d):
+    import trimesh
+
+    from brickwork.verify.solids import LoadedUnit, to_manifold
+
+    box = trimesh.creation.box(bounds=[lo, hi])
+    V, F = np.asarray(box.vertices, float), np.asarray(box.faces, np.int64)
+    m = to_manifold(V, F)
+    return LoadedUnit(id=uid, row=row, column=col, V=V, F=F, volume=float(box.volume), manifold=m,
+                      info={"order": order, "insertion_direction": list(d)})
+
+
+def test_a_thin_wall_between_two_samples_is_found():
+    """X, a 0.1 mm slab, comes down along -z from its own size above; a 0.1 mm plate of Y
+    lies 2.3 mm above X's place, so X passes through it for s in (2.2, 2.4) mm only: between
+    the samples at 2.13 and 3.41 mm (geometric, tolerance 0.39 mm). The samples see nothing;
+    the swept region does."""
+    from brickwork.verify.assembly import check_assembly, swept_volume_in
+
+    d = (0.0, 0.0, -1.0)
+    x = _box_unit("B1", 1, 0, [0, 0, 0.0], [3, 3, 0.1], 1, d)
+    y = _box_unit("A1", 0, 0, [-1, -1, 2.3], [4, 4, 2.4], 0, d)
+    manifest = {"grid": {"rows": 2, "columns": 1, "closed_u": False},
+                "design": {"connectors": {"tolerance": 0.39}}}
+    s = insertion_samples(0.39, float(np.linalg.norm([3, 3, 0.1])), None)
+    assert not np.any((s > 2.2) & (s < 2.4)) and not np.any((s > 2.1) & (s < 2.5) & (s + 0.1 > 2.3))
+    figures, failures = check_assembly({"B1": x, "A1": y}, manifest)
+    assert figures["worst_intersection_ratio"] == 0.0          # no sample penetrates
+    assert figures["units_insertable"] == 1 and figures["swept_pairs"] == 1     # A1 (on the ground) only
+    assert any("between the sampled positions" in f and "B1 enters A1" in f for f in failures), failures
+    # the swept region of X over its path holds the whole plate above it: 3 x 3 x 0.1 mm
+    vol = swept_volume_in(x.manifold.translate([0, 0, 0.01]), np.array([0, 0, 4.0]), y.manifold)
+    assert vol == pytest.approx(0.9, rel=1e-6)
+    # and a clear path stays clear: the plate moved out of the way
+    y2 = _box_unit("A1", 0, 0, [5, 5, 2.3], [6, 6, 2.4], 0, d)
+    figures, failures = check_assembly({"B1": x, "A1": y2}, manifest)
+    assert figures["units_insertable"] == 2 and not failures

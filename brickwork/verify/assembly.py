@@ -67,7 +67,7 @@ def surrounding(cells: dict[tuple[int, int], str], row: int, col: int, rows: int
     return cells_around(cells, row, col, rows, columns, closed_u)
 
 
-def swept_volume_in(xm, w, ym) -> float:
+def swept_volume_in(xm, w, ym, floor: float = 0.0) -> float:
     """An upper bound (mm^3) of the volume of Y that X enters while it moves from where it is
     by the vector ``w``, and exact when X's path is clear (0 then, or float noise).
 
@@ -75,13 +75,20 @@ def swept_volume_in(xm, w, ym) -> float:
     (triangle, triangle + w) of its faces whose outward normal has n . w > 0 (faces parallel
     to w sweep no volume). Each prism is tested against Y on its own (Y is the trimmed part
     near X: a few dozen triangles, so ~0.02 ms each); their sum bounds the volume of the union.
+    An intersection thinner on average than ``floor`` mm (2 x volume / area) is contact, not
+    penetration: faces that X shares with Y coincide only up to the files' float32 rounding,
+    and a face nearly parallel to the path sweeps such hair crossings over its whole length.
     """
     from manifold3d import Manifold
 
     mesh = xm.to_mesh()
     V = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
     F = np.asarray(mesh.tri_verts, dtype=np.int64)
-    total = max((xm ^ ym).volume(), 0.0)
+    def entered(inter) -> float:
+        v = max(inter.volume(), 0.0)
+        return v if v > 0.0 and _mean_depth(inter, v) > floor else 0.0
+
+    total = entered(xm ^ ym)
     if not len(F):
         return total
     T = V[F]
@@ -95,8 +102,7 @@ def swept_volume_in(xm, w, ym) -> float:
         pts = np.concatenate([tri, tri + w])
         if np.any(pts.max(0) < ylo) or np.any(pts.min(0) > yhi):
             continue
-        prism = Manifold.hull_points(pts)
-        total += max((prism ^ ym).volume(), 0.0)
+        total += entered(Manifold.hull_points(pts) ^ ym)
     return total
 
 
@@ -204,6 +210,13 @@ def check_assembly(
     for u in units.values():
         if u.V is not None and len(u.V):
             boxes[u.id] = (u.V.min(0), u.V.max(0))
+    # contact, not penetration: shared faces coincide up to the float32 rounding of the files
+    # (in their own length unit); an intersection thinner than 16 of its steps is contact
+    from brickwork.lengths import factor
+
+    f = factor(manifest.get("length_unit", "mm")) if isinstance(manifest.get("length_unit"), str) else 1.0
+    reach = max((float(np.abs(b).max()) for box in boxes.values() for b in box), default=0.0)
+    floor = 16.0 * float(np.spacing(np.float32(reach / f))) * f
 
     checked = insertable = pairs_checked = swept_pairs = 0
     swept_worst = 0.0
@@ -265,7 +278,8 @@ def check_assembly(
             # enter Y (an upper bound of the volume it would, :func:`swept_volume_in`). Only a
             # pair that fails it is sampled, for where and how deep.
             swept_pairs += 1
-            sv = swept_volume_in(xm.translate((-samples[0] * d).tolist()), -(samples[-1] - samples[0]) * d, ym)
+            sv = swept_volume_in(xm.translate((-samples[0] * d).tolist()), -(samples[-1] - samples[0]) * d, ym,
+                                 floor)
             swept_worst = max(swept_worst, sv / max(min(x.volume, y.volume), 1e-300))
             for s in (samples if sv > limit else ()):
                 shift = -s * d

@@ -341,7 +341,7 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
     if len(cu) or len(cv):
         # the deepest offset any solid of a unit reaches (the pocket's top, see unit/void.py)
-        reach = thickness + max(0.1 * thickness, 5.0 * chord_tolerance)
+        reach = offset_reach(thickness, chord_tolerance)
         if len(cu):
             cu = _significant(surface, reach, cu, True)
             lu, ci = _with_creases(lu, u, cu, _keep_out(surface, sign, reach, cu, True))
@@ -399,6 +399,12 @@ def _keep_out(surface, sign, reach, creases, along_u, samples=9):
         worst[1] = float(np.max(depth / np.linalg.norm(speed_hi, axis=1)))
         out[k] = 1.05 * worst
     return out
+
+
+def offset_reach(thickness: float, chord_tolerance: float) -> float:
+    """The deepest offset any solid of a unit reaches: the pocket's top, beyond the back face
+    by a tenth of the thickness (at least 5 x the chord tolerance) so that it cuts cleanly."""
+    return thickness + max(0.1 * thickness, 5.0 * chord_tolerance)
 
 
 def _with_creases(vals, breaks, creases, keep_out=None):

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import DesignError
 from ..typology import unit_id
+from ..grid import offset_reach
 from .connectors import joint_gap, protrusion, tab_root
 
 
@@ -54,9 +55,9 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
     v0, v1 = g.v[row], g.v[row + 1]
     width = _edge_length(model, row, col, True)
     height = _edge_length(model, row, col, False)
-    h = 0.5 * joint_gap(model)        # sides set back by h; tabs rooted r past that, notches reach h further
-    notch_in = p + tol + h + wall
-    root_in = r + h + wall
+    half_gap = 0.5 * joint_gap(model)   # sides set back by it; tabs rooted r past that, notches reach it further
+    notch_in = p + tol + half_gap + wall
+    root_in = r + half_gap + wall
     need = {
         "left": notch_in if has["left"] else wall,
         "right": root_in if has["right"] else wall,
@@ -102,7 +103,7 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
             f"{max(inset['bottom'], inset['top']):.1f} mm insets); set void = false, use fewer "
             "rows/columns, or a smaller void_ratio",
         )
-    top = T + max(0.1 * T, 5 * d.unit.chord_tolerance)
+    top = offset_reach(T, d.unit.chord_tolerance)
     return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0))
 
 
@@ -130,7 +131,6 @@ def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
     return model.shell.points(U[..., None], V[..., None], t)
 
 
-
 def _inside(lattice: np.ndarray, lo: float, hi: float) -> np.ndarray:
     """``lo``, the lattice values strictly inside (lo, hi) (not within 1e-6 of the span of
     either end), ``hi``."""
@@ -145,8 +145,7 @@ def _keep_outs(model):
     if cached is None:
         from ..grid import _keep_out
 
-        T = model.thickness
-        reach = T + max(0.1 * T, 5.0 * model.design.unit.chord_tolerance)
+        reach = offset_reach(model.thickness, model.design.unit.chord_tolerance)
         cached = tuple((c, _keep_out(model.surface, model.sign, reach, c, along) if c.size else np.zeros((0, 2)))
                        for c, along in zip(model.shell.creases, (True, False)))
         model.__dict__["_keep_outs"] = cached

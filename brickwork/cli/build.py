@@ -7,21 +7,12 @@ import importlib
 import sys
 from pathlib import Path
 
+from brickwork.cli.args import positive_int
 from brickwork.lengths import FACTORS
 
 TYPOLOGY_ORDER = ("TLE", "TIB", "TRE", "MLE", "IB", "MRE", "BLE", "BIB", "BRE")
 
 HELP = "build the units of a design (default: the built-in shell)"
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
-    return value
 
 
 def _number(text: str) -> float:
@@ -64,9 +55,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--fit-bed", action="store_true",
                    help="choose rows and columns: the fewest units that all fit the printer's bed "
                         "(grid.fit = \"bed\"; --rows and --columns are then ignored)")
-    p.add_argument("--workers", type=_positive_int, metavar="N",
+    p.add_argument("--workers", type=positive_int, metavar="N",
                    help="worker processes (default: one per CPU)")
-    p.add_argument("--max-units", type=_positive_int, metavar="N",
+    p.add_argument("--max-units", type=positive_int, metavar="N",
                    help="raise the limit on rows x columns")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--max-seconds", type=_seconds, metavar="S",

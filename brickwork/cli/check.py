@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+from brickwork.cli.args import positive_int
+
 HELP = "check a built output folder (files, fit, totals)"
 
 
@@ -20,20 +22,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("out", metavar="OUT", help="output folder written by 'brickwork build'")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--workers", type=_positive_int, metavar="N",
+    p.add_argument("--workers", type=positive_int, metavar="N",
                    help="worker processes (default: one per CPU); the report is the same for any number")
     p.set_defaults(run=run)
     return p
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
-    return value
 
 
 def run_check(out_dir: Path, progress: bool = False, workers: int | None = None):

@@ -61,8 +61,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(HERE))
 
 import bench_build  # noqa: E402
-from bench_build import (CELL_U_MM, CELL_V_MM, POINT_STEP_MM, THICKNESS_MM,  # noqa: E402
-                         WAVELENGTH_MM, PssSampler, _maxrss_mib, grid_for)
+from bench_build import (CELL_U_MM, CELL_V_MM, POINT_STEP_MM, PssSampler,  # noqa: E402
+                         _maxrss_mib, grid_for)
 
 TARGET_RATIO = 1.5
 TARGET_MEMORY_MIB = 1024.0
@@ -83,9 +83,8 @@ def nurbs_toml(rows: int, columns: int) -> str:
     n = max(4, int(round(length / POINT_STEP_MM)))
     xs = np.array([length * i / n for i in range(n + 1)])
     # the very values bench_build writes (rounded to 3 decimals there)
-    bottom = np.array([[x, round(100.0 * math.sin(2 * math.pi * x / WAVELENGTH_MM), 3), 0.0] for x in xs])
-    top = np.array([[x, round(40.0 + 150.0 * math.sin(2 * math.pi * x / WAVELENGTH_MM + math.pi / 2), 3),
-                     height] for x in xs])
+    bottom = np.array([[x, round(bench_build.wave(x, 100.0, 0.0, 0.0), 3), 0.0] for x in xs])
+    top = np.array([[x, round(bench_build.wave(x, 150.0, math.pi / 2, 40.0), 3), height] for x in xs])
     t = xs / length
     sb = make_interp_spline(t, bottom, k=3)
     st = make_interp_spline(t, top, k=3)
@@ -114,20 +113,7 @@ points = [
 {lines}
 ]
 
-[grid]
-rows = {rows}
-columns = {columns}
-spacing = "arc-length"
-
-[unit]
-thickness = {THICKNESS_MM}
-flip = false
-void = true
-label = "back"
-
-[printer]
-profile = "bambu-x1c"
-"""
+{bench_build.wall_settings(rows, columns)}"""
 
 
 def design_text(form: str, rows: int, columns: int) -> str:

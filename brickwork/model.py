@@ -71,7 +71,7 @@ class Model:
         col_index[c0]..col_index[c1] inclusive, every row), a few tens of thousands of
         points at a time."""
         g = self.grid
-        if "inner" in self.__dict__:
+        if "_whole" in self.__dict__:
             yield 0, g.columns, self.inner, self.outer
             return
         nv = len(g.lattice_v)
@@ -86,26 +86,24 @@ class Model:
             c0 = c1
 
     @cached_property
+    def _whole(self):
+        """(inner, outer) of the whole grid, joined from the column blocks (which share their
+        boundary lattice line: it is kept once)."""
+        parts = [(inner, outer) for _, _, inner, outer in self.column_blocks()]
+        inner = np.concatenate([p[0][:-1] for p in parts[:-1]] + [parts[-1][0]])
+        outer = np.concatenate([p[1][:-1] for p in parts[:-1]] + [parts[-1][1]])
+        assert len(inner) == int(self.grid.col_index[-1]) + 1
+        return inner, outer
+
+    @property
     def inner(self) -> np.ndarray:
         """(nu, nv, 3) lattice points on the design surface (t = 0), the whole grid."""
-        self._full_lattice()
-        return self.__dict__["inner"]
+        return self._whole[0]
 
-    @cached_property
+    @property
     def outer(self) -> np.ndarray:
         """(nu, nv, 3) lattice points on the offset surface (t = thickness), the whole grid."""
-        self._full_lattice()
-        return self.__dict__["outer"]
-
-    def _full_lattice(self):
-        ci = self.grid.col_index
-        parts = [(inner, outer) for _, _, inner, outer in self.column_blocks()]
-        # blocks share their boundary lattice line: keep it once
-        first = [p[0][:-1] for p in parts[:-1]] + [parts[-1][0]]
-        second = [p[1][:-1] for p in parts[:-1]] + [parts[-1][1]]
-        assert sum(len(x) for x in first) == int(ci[-1]) + 1
-        self.__dict__["inner"] = np.concatenate(first)
-        self.__dict__["outer"] = np.concatenate(second)
+        return self._whole[1]
 
     @cached_property
     def reach(self) -> float:
@@ -164,7 +162,7 @@ class Model:
         g = self.grid
         i0, i1 = int(g.col_index[col]), int(g.col_index[col + 1])
         j0, j1 = int(g.row_index[row]), int(g.row_index[row + 1])
-        if "inner" in self.__dict__:
+        if "_whole" in self.__dict__:
             return np.stack([self.inner[i0:i1 + 1, j0:j1 + 1], self.outer[i0:i1 + 1, j0:j1 + 1]], axis=2)
         inner, outer = self._lattice(i0, i1, j0, j1)
         return np.stack([inner, outer], axis=2)

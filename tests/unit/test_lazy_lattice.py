@@ -38,7 +38,7 @@ def test_cell_lattices_are_the_slices_of_the_whole_grid(name, monkeypatch):
             assert np.array_equal(a, full.cell_lattice(r, c))
     if g.closed_u:                                        # the seam is the first column, exactly
         assert np.array_equal(inner[-1], inner[0]) and np.array_equal(outer[-1], outer[0])
-    assert "inner" not in lazy.__dict__                   # cells never needed the whole grid
+    assert "_whole" not in lazy.__dict__                  # cells never needed the whole grid
 
 
 def test_block_figures_equal_the_full_arrays(monkeypatch):

@@ -351,16 +351,25 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)
 
 
-def _fold_angles(surface, creases, along_u, samples=9):
-    """(k,) largest angle (rad) between the normals on either side of each crease."""
+def _crease_sides(surface, c, along_u, samples=9):
+    """Both sides of crease ``c`` at ``samples`` points along it: (n_lo, n_hi, x_lo, x_hi),
+    the unit normals and the derivatives across the crease just before and just after it."""
     a = np.linspace(0.0, 1.0, samples)
+    out = []
+    for d in (-1e-7, 1e-7):
+        pu, pv = (np.full_like(a, c + d), a) if along_u else (a, np.full_like(a, c + d))
+        _, su, sv, n = surface.frame(pu, pv)
+        out.append((n, su if along_u else sv))
+    (n_lo, x_lo), (n_hi, x_hi) = out
+    return n_lo, n_hi, x_lo, x_hi
+
+
+def _fold_angles(surface, creases, along_u):
+    """(k,) largest angle (rad) between the normals on either side of each crease."""
     out = np.zeros(len(creases))
     for k, c in enumerate(np.asarray(creases, float)):
-        n = []
-        for d in (-1e-7, 1e-7):
-            pu, pv = (np.full_like(a, c + d), a) if along_u else (a, np.full_like(a, c + d))
-            n.append(surface.normal(pu, pv))
-        out[k] = float(np.arccos(np.clip(np.einsum("ij,ij->i", n[0], n[1]), -1.0, 1.0)).max())
+        n_lo, n_hi, _, _ = _crease_sides(surface, c, along_u)
+        out[k] = float(np.arccos(np.clip(np.einsum("ij,ij->i", n_lo, n_hi), -1.0, 1.0)).max())
     return out
 
 
@@ -372,7 +381,7 @@ def _significant(surface, reach, creases, along_u):
     return creases[reach * np.tan(0.5 * _fold_angles(surface, creases, along_u)) >= 1e-3]
 
 
-def _keep_out(surface, sign, reach, creases, along_u, samples=9):
+def _keep_out(surface, sign, reach, creases, along_u):
     """(k, 2) parameter distances before / after each crease that must hold no lattice line.
 
     On the side a fold turns towards (a concave fold for the offset), the offsets of the two
@@ -380,24 +389,13 @@ def _keep_out(surface, sign, reach, creases, along_u, samples=9):
     offset would end: a lattice line closer than that to the crease would be offset past
     the mitre, and the offset facets between them would fold over (a self-intersecting
     solid). Convex folds need none (their offsets part, and the mitre closes the gap)."""
-    a = np.linspace(0.0, 1.0, samples)
     out = np.zeros((len(creases), 2))
     for k, c in enumerate(np.asarray(creases, float)):
-        worst = np.zeros(2)
-        for side, d in enumerate((-1e-7, 1e-7)):
-            pu, pv = (np.full_like(a, c + d), a) if along_u else (a, np.full_like(a, c + d))
-            _, su, sv, n = surface.frame(pu, pv)
-            if side == 0:
-                n_lo, speed_lo, along = n, su if along_u else sv, su if along_u else sv
-            else:
-                n_hi, speed_hi = n, su if along_u else sv
-        cosang = np.clip(np.einsum("ij,ij->i", n_lo, n_hi), -1.0, 1.0)
-        half = 0.5 * np.arccos(cosang)
-        concave = sign * np.einsum("ij,ij->i", n_hi - n_lo, along) < 0
+        n_lo, n_hi, x_lo, x_hi = _crease_sides(surface, c, along_u)
+        half = 0.5 * np.arccos(np.clip(np.einsum("ij,ij->i", n_lo, n_hi), -1.0, 1.0))
+        concave = sign * np.einsum("ij,ij->i", n_hi - n_lo, x_lo) < 0
         depth = np.where(concave, reach * np.tan(np.minimum(half, 1.5)), 0.0)   # mm
-        worst[0] = float(np.max(depth / np.linalg.norm(speed_lo, axis=1)))
-        worst[1] = float(np.max(depth / np.linalg.norm(speed_hi, axis=1)))
-        out[k] = 1.05 * worst
+        out[k] = 1.05 * np.array([np.max(depth / np.linalg.norm(x, axis=1)) for x in (x_lo, x_hi)])
     return out
 
 

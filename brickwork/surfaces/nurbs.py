@@ -42,15 +42,16 @@ def _call_fast(args, xi, nu):
     return _evaluate_ndbspline(xi, t, len_t, k, nu, extrapolate, c1r, num_c_tr, strides, indices)
 
 
+def _c0_knots(knots: np.ndarray, degree: int) -> np.ndarray:
+    """The interior knot values of multiplicity >= degree: where the spline is only C0."""
+    inner = knots[degree + 1:len(knots) - degree - 1]
+    vals, counts = np.unique(inner, return_counts=True)
+    return vals[counts >= degree]
+
+
 def _c0_somewhere(knots: np.ndarray, degree: int) -> bool:
     """True when the spline is only C0 somewhere inside its domain (or everywhere: degree 1)."""
-    if degree < 2:
-        return True
-    inner = knots[degree + 1:len(knots) - degree - 1]
-    if len(inner) == 0:
-        return False
-    _, counts = np.unique(inner, return_counts=True)
-    return bool(counts.max() >= degree)
+    return degree < 2 or bool(_c0_knots(knots, degree).size)
 
 
 class NurbsSurface(Surface):
@@ -109,9 +110,8 @@ class NurbsSurface(Surface):
         out = []
         for knots, deg, (a, b) in ((self.knots_u, self.degree_u, self.domain_u),
                                    (self.knots_v, self.degree_v, self.domain_v)):
-            inner = knots[deg + 1:len(knots) - deg - 1]
-            vals, counts = np.unique(inner, return_counts=True)
-            c0 = vals[(counts >= deg) & (vals > a) & (vals < b)]
+            c0 = _c0_knots(knots, deg)
+            c0 = c0[(c0 > a) & (c0 < b)]
             out.append((c0 - a) / (b - a))
         return out[0], out[1]
 

@@ -30,7 +30,7 @@ import math
 import numpy as np
 
 from brickwork.verify.joints import cells_around
-from brickwork.verify.solids import LoadedUnit
+from brickwork.verify.solids import LoadedUnit, float32_step, units_reach
 
 PENETRATION_REL_TOL = 1e-9
 S_START = 0.02        # x the connector tolerance
@@ -215,8 +215,7 @@ def check_assembly(
     from brickwork.lengths import factor
 
     f = factor(manifest.get("length_unit", "mm")) if isinstance(manifest.get("length_unit"), str) else 1.0
-    reach = max((float(np.abs(b).max()) for box in boxes.values() for b in box), default=0.0)
-    floor = 16.0 * float(np.spacing(np.float32(reach / f))) * f
+    floor = 16.0 * float32_step(units_reach(units), f)
 
     checked = insertable = pairs_checked = swept_pairs = 0
     swept_worst = 0.0

@@ -48,8 +48,8 @@ from brickwork.verify.bed import check_bed_fit, check_plates
 from brickwork.verify.budget import check_budget
 from brickwork.verify.deviation import check_deviation
 from brickwork.verify.fit import check_fit
-from brickwork.verify.joints import check_overlaps, check_tab_clearance, grid_pairs
-from brickwork.verify.solids import load_units, check_solids, signed_volume, to_manifold
+from brickwork.verify.joints import check_overlaps, check_tab_clearance, grid_pairs, joint_gap_mm
+from brickwork.verify.solids import check_solids, float32_step, load_units, signed_volume, to_manifold, units_reach
 from brickwork.verify.stability import check_stability
 
 CELL_INSET = 0.01  # fraction of the connector tolerance
@@ -186,16 +186,6 @@ def _manifest_fields(manifest: dict, path: Path):
     return unit, mm_per_unit, rows, columns, closed_u, tol, bed, totals
 
 
-def joint_gap_mm(manifest: dict) -> float:
-    """The design's gap between units at their joints (mm), 0 when the design has none."""
-    design = manifest.get("design") or {}
-    for section in ("printer", "connectors"):
-        value = (design.get(section) or {}).get("joint_gap")
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value):
-            return max(float(value), 0.0)
-    return 0.0
-
-
 def check_ids(out_dir: Path, manifest_units: list[dict]):
     """Manifest ids vs ``units/*.stl`` stems, and each unit's "file" exists."""
     failures: list[str] = []
@@ -286,9 +276,7 @@ def run_check(out_dir, progress: bool = False, workers: int | None = 1) -> Check
         # The inset trims only the tab root; the clearance is measured at the tab's
         # sides and tip, which lie away from the cell boundary.
         # ... and by more than the float32 rounding of the files' coordinates
-        reach = max((float(np.abs(u.V).max()) for u in units.values() if u.V is not None), default=0.0)
-        ulp = float(np.spacing(np.float32(reach / f))) * f   # mm, in the files' own unit
-        inset = max(CELL_INSET * tol, 16.0 * ulp)
+        inset = max(CELL_INSET * tol, 16.0 * float32_step(units_reach(units), f))
 
         def receiving_cell(row, col):
             return cells.manifold(row, col, inset)

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from brickwork.verify.solids import float32_step
+
 _H = 1e-7          # parameter step of the finite-difference derivatives
 _STEPS = 4
 _BATCH = 200_000   # samples projected at once
@@ -103,7 +105,7 @@ def check_deviation(units: dict, model, mm_per_unit: float, progress: bool = Fal
     nu = len(lu) - (1 if closed else 0)          # the seam column repeats the first one
     faces = {"front": (model.inner[:nu], 0.0), "back": (model.outer[:nu], float(model.thickness))}
     reach = max(float(np.abs(model.inner).max()), float(np.abs(model.outer).max()))
-    ulp = float(np.spacing(np.float32(reach / mm_per_unit))) * mm_per_unit
+    ulp = float32_step(reach, mm_per_unit)
     match = 4.0 * ulp + 1e-12
     trees = {k: cKDTree(pts.reshape(-1, 3)) for k, (pts, _) in faces.items()}
     uu, vv = np.meshgrid(lu[:nu], lv, indexing="ij")

@@ -5,7 +5,20 @@ from __future__ import annotations
 
 from typing import Callable
 
+import numpy as np
+
 from brickwork.verify.solids import LoadedUnit
+
+
+def joint_gap_mm(manifest: dict) -> float:
+    """The design's gap between units at their joints (mm), 0 when the design has none."""
+    design = manifest.get("design") or {}
+    for section in ("printer", "connectors"):
+        value = (design.get(section) or {}).get("joint_gap")
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value):
+            return max(float(value), 0.0)
+    return 0.0
+
 
 OVERLAP_REL_TOL = 1e-9
 CLEARANCE_LOW = 0.97

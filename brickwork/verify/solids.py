@@ -32,6 +32,17 @@ class LoadedUnit:
     read_error: str | None = None
 
 
+def float32_step(reach_mm: float, mm_per_unit: float) -> float:
+    """One float32 step (mm) of a coordinate as large as ``reach_mm`` written in a unit of
+    ``mm_per_unit`` mm: how far the files' rounding can move a point."""
+    return float(np.spacing(np.float32(reach_mm / mm_per_unit))) * mm_per_unit
+
+
+def units_reach(units: dict) -> float:
+    """Largest |coordinate| (mm) of the loaded units' vertices."""
+    return max((float(np.abs(u.V).max()) for u in units.values() if u.V is not None and len(u.V)), default=0.0)
+
+
 def to_manifold(V: np.ndarray, F: np.ndarray):
     """A manifold3d.Manifold of a float64 mesh (fresh contiguous copies; check ``.status()``)."""
     from manifold3d import Manifold, Mesh64

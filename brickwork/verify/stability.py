@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brickwork.verify.joints import cells_around
+from brickwork.verify.joints import cells_around, joint_gap_mm
 
 MIN_CONTACT = 0.01
 CONTACT_GAP = 0.1     # x the connector tolerance
@@ -80,8 +80,6 @@ def check_stability(units: dict, manifest: dict, bottom_area=None, progress: boo
     rows, columns = int(grid.get("rows", 0)), int(grid.get("columns", 0))
     closed_u = bool(grid.get("closed_u", False))
     tol = float(manifest["design"]["connectors"]["tolerance"])
-    from brickwork.verify.check import joint_gap_mm      # (check imports this module)
-
     # with a joint gap a unit rests on the mortar bed: faces a gap apart are in contact
     reach = joint_gap_mm(manifest) + CONTACT_GAP * tol
     cells = {(u.row, u.column): u.id for u in units.values()}

@@ -159,8 +159,7 @@ def bench_brickwork(model, row, col, n, out):
     times = []
     r = None
     for i in range(n):
-        for k in ("_joints", "_insertion", "_tab_solids"):
-            model.__dict__.pop(k, None)
+        model.drop_caches()     # joints, insertion directions, tab solids, cells: from scratch
         t0 = time.perf_counter()
         r = build_unit(model, row, col)
         write_stl(out / f"bw-{i % 2}.stl", r.vertices, r.faces)

@@ -8,6 +8,7 @@ and only takes the nominal cells from the recorded design).
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from functools import cached_property
 
 import numpy as np
@@ -147,18 +148,43 @@ class Model:
         """Placement index: bottom row first, left to right."""
         return row * self.grid.columns + col
 
+    # Per-process caches of the unit builder, kept for the cells of one tile of work
+    # (a unit's build asks for its own and its neighbours' cells a dozen times, and the
+    # joints it shares with them): dropped between tiles so that memory stays flat.
+    _TILE_CACHES = ("_joints", "_insertion", "_tab_solids", "_cells")
+    _CELLS_KEPT = 256         # the cell cache is also bounded (the check walks every cell)
+
+    def drop_caches(self) -> None:
+        """Forget the per-tile caches (joints, insertion directions, tab solids, cells)."""
+        for name in self._TILE_CACHES:
+            self.__dict__.pop(name, None)
+
+    def _cell(self, row: int, col: int):
+        """[lattice, body or None] of a cell, from a small LRU cache (arrays read-only)."""
+        cache = self.__dict__.get("_cells")
+        if cache is None:
+            cache = self.__dict__["_cells"] = OrderedDict()
+        key = (row, col)
+        hit = cache.get(key)
+        if hit is not None:
+            cache.move_to_end(key)
+            return hit
+        lat = self._inset_lattice(row, col) if self.joint_gap > 0.0 else self._plain_lattice(row, col)
+        lat.flags.writeable = False
+        hit = cache[key] = [lat, None]
+        if len(cache) > self._CELLS_KEPT:
+            cache.popitem(last=False)
+        return hit
+
     def cell_lattice(self, row: int, col: int) -> np.ndarray:
-        """(m+1, n+1, 2, 3) lattice points of a cell: u, v, t in {0, thickness}.
+        """(m+1, n+1, 2, 3) lattice points of a cell: u, v, t in {0, thickness} (read-only).
 
         With a ``joint_gap`` the cell is inset by half the gap on every side that
         has a neighbour (see :meth:`_inset_lattice`); free edges keep the design's.
         """
-        if self.joint_gap > 0.0:
-            cache = self.__dict__.setdefault("_inset_lattices", {})
-            lat = cache.get((row, col))
-            if lat is None:
-                lat = cache[(row, col)] = self._inset_lattice(row, col)
-            return lat
+        return self._cell(row, col)[0]
+
+    def _plain_lattice(self, row: int, col: int) -> np.ndarray:
         g = self.grid
         i0, i1 = int(g.col_index[col]), int(g.col_index[col + 1])
         j0, j1 = int(g.row_index[row]), int(g.row_index[row + 1])
@@ -219,8 +245,15 @@ class Model:
         return v, f
 
     def cell_body(self, row: int, col: int):
-        """(vertices, faces, tags) of the nominal cell with block face tags (A = u, B = v, C = t)."""
-        return block_mesh(self.cell_lattice(row, col))
+        """(vertices, faces, tags) of the nominal cell with block face tags (A = u, B = v, C = t);
+        read-only arrays."""
+        hit = self._cell(row, col)
+        if hit[1] is None:
+            body = block_mesh(hit[0])
+            for a in body:
+                a.flags.writeable = False
+            hit[1] = body
+        return hit[1]
 
     @cached_property
     def bbox_diagonal(self) -> float:

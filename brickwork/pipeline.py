@@ -81,10 +81,7 @@ def _build_batch(task):
     units_dir, cells = task
     # per-process caches (joints, insertion directions) serve one tile; dropping
     # them keeps a worker's memory flat however many units it builds
-    _MODEL.__dict__.pop("_joints", None)
-    _MODEL.__dict__.pop("_insertion", None)
-    _MODEL.__dict__.pop("_tab_solids", None)
-    _MODEL.__dict__.pop("_inset_lattices", None)      # (designs with a joint gap)
+    _MODEL.drop_caches()
     from .export.manifest import dumps_unit
 
     k3 = factor(_MODEL.design.output_units) ** 3

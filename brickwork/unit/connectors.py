@@ -126,6 +126,17 @@ def protrusion(model) -> float:
     return connector_sizes(model)[0]
 
 
+def _along(x: np.ndarray) -> np.ndarray:
+    """``np.gradient(x, axis=0)`` (central differences inside, one-sided at the ends; the
+    same values bit for bit) without its generic set-up, which costs more than the
+    arithmetic on a tab's few sections."""
+    out = np.empty(x.shape)
+    out[1:-1] = (x[2:] - x[:-2]) / 2.0
+    out[0] = x[1] - x[0]
+    out[-1] = x[-1] - x[-2]
+    return out
+
+
 def _unit(v):
     n = np.linalg.norm(v)
     return v / n if n > 0 else v
@@ -228,7 +239,7 @@ def _grown(tab, tol, planes=None):
     planes of a planar joint, see :func:`joint`), vertices of the inner
     sections move within their section's plane, so the grown sections stay planar.
     """
-    ea = np.gradient(tab, axis=0)                       # along the edge
+    ea = _along(tab)                                    # along the edge
     eb = np.broadcast_to(tab[:, 1:2] - tab[:, 0:1], tab.shape)   # root -> end
     et = np.broadcast_to(tab[:, :, 1:2] - tab[:, :, 0:1], tab.shape)  # t0 -> t1
 
@@ -279,22 +290,23 @@ def _grown(tab, tol, planes=None):
 
 
 def _corner_normals(F: np.ndarray) -> np.ndarray:
-    """(P, Q, 12, 3) unit normals of every triangle a structured face (P, Q, 3) can
+    """(..., P, Q, 12, 3) unit normals of every triangle a structured face (P, Q, 3) can
     have at each of its points: for each of the up-to-four quads around the
     point, the planes through the point of (edge 1, edge 2), (edge 1,
-    diagonal), (diagonal, edge 2). NaN where a quad does not exist. Not oriented."""
-    P, Q, _ = F.shape
-    G = np.full((P + 2, Q + 2, 3), np.nan)
-    G[1:-1, 1:-1] = F
+    diagonal), (diagonal, edge 2). NaN where a quad does not exist. Not oriented.
+    Leading axes of ``F`` (..., P, Q, 3) are faces of the same shape, done together."""
+    P, Q, _ = F.shape[-3:]
+    G = np.full(F.shape[:-3] + (P + 2, Q + 2, 3), np.nan)
+    G[..., 1:-1, 1:-1, :] = F
     xs, ys = [], []
     for sp in (-1, 1):
         for sq in (-1, 1):
-            e1 = G[1 + sp:P + 1 + sp, 1:-1] - F
-            e2 = G[1:-1, 1 + sq:Q + 1 + sq] - F
-            dg = G[1 + sp:P + 1 + sp, 1 + sq:Q + 1 + sq] - F
+            e1 = G[..., 1 + sp:P + 1 + sp, 1:-1, :] - F
+            e2 = G[..., 1:-1, 1 + sq:Q + 1 + sq, :] - F
+            dg = G[..., 1 + sp:P + 1 + sp, 1 + sq:Q + 1 + sq, :] - F
             xs += [e1, e1, dg]
             ys += [e2, dg, e2]
-    n = cross(np.stack(xs, axis=2), np.stack(ys, axis=2))
+    n = cross(np.stack(xs, axis=-2), np.stack(ys, axis=-2))
     with np.errstate(invalid="ignore", divide="ignore"):
         return n / np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
 
@@ -306,11 +318,12 @@ def _face_candidates(tab: np.ndarray, M: np.ndarray):
     ``M[..., k, :]``, and the vertices where that face is grown (row 1, the end face:
     the end level; row 2, the thickness faces: all). Row 0 has none: the end faces of
     a planar joint lie in their (flat) section planes."""
+    faces = _corner_normals(np.stack([tab[:, 1], tab[:, :, 0], tab[:, :, 1]]))    # one call, three faces
     cb = np.full(tab.shape[:3] + (12, 3), np.nan)
-    cb[:, 1] = _corner_normals(tab[:, 1])
+    cb[:, 1] = faces[0]
     ct = np.full_like(cb, np.nan)
     for k in (0, 1):
-        ct[:, :, k] = _corner_normals(tab[:, :, k])
+        ct[:, :, k] = faces[1 + k]
     mb = np.zeros(tab.shape[:3], bool)
     mb[:, 1] = True
     out = []
@@ -382,13 +395,13 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     p = protrusion(model)
     r = tab_root(model)
 
+    # the larger sag of the t0 and t1 edges (the section count grows with it)
+    pts = sf + (sign * tt)[:, None, None] * nf
+    d2 = pts[:, k0 + 1:k1 + 2] - 2 * pts[:, k0:k1 + 1] + pts[:, k0 - 1:k1]
+    acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
+
     def tab_lattice(target):
-        na = 1
-        for t in (t0, t1):
-            pts = sf + (sign * t) * nf
-            d2 = pts[k0 + 1:k1 + 2] - 2 * pts[k0:k1 + 1] + pts[k0 - 1:k1]
-            acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
-            na = max(na, int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS)))
+        na = int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS))
         tab = sections(na)
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
@@ -459,7 +472,7 @@ def _section_planes(tab, sweep):
     oriented along the edge. When the sweep runs too close to the edge (a tab
     sliding in lengthwise), there are no such planes across the tab: None.
     """
-    edge = np.gradient(tab.mean(axis=(1, 2)), axis=0)             # (A, 3)
+    edge = _along(tab.mean(axis=(1, 2)))                          # (A, 3)
     edge /= np.linalg.norm(edge, axis=1, keepdims=True)
     if np.abs(edge @ sweep).max() > _PLANAR_MAX_COS:
         return None
@@ -481,7 +494,7 @@ def _onto_planes(tab, planes):
     step, far below the chord tolerance for the small tilts involved.
     """
     centre = tab.mean(axis=(1, 2))                                 # (A, 3)
-    along = np.gradient(tab, axis=0)                               # (A, 2, 2, 3)
+    along = _along(tab)                                            # (A, 2, 2, 3)
     m = planes[:, None, None, :]
     off = np.einsum("...i,...i->...", tab - centre[:, None, None, :], m)
     step = off / np.einsum("...i,...i->...", along, m)

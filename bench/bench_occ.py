@@ -167,6 +167,44 @@ def bench_brickwork(model, row, col, n, out):
     return r, times
 
 
+def bench_boxes(spec, n, out):
+    """brickwork's solid pipeline on the pieces build123d is given (like for like): manifold3d
+    boxes, body + tabs - notches - pocket - brickwork's label (its glyph outlines, simplified
+    and extruded as builder._label_solid does, placed on the flat back), float32 STL.
+    None of the unit's geometry (joints, sections, pocket region) is derived here; on a
+    flat wall the builder's own pieces are these boxes (export_unit checks it)."""
+    from manifold3d import CrossSection, FillRule, Manifold, OpType
+
+    from brickwork.export.stl import write_stl
+    from brickwork.unit.label import text_outline
+
+    def box(lo, hi):
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        return Manifold.cube(tuple(hi - lo)).translate(tuple(lo))
+
+    lab = spec["label"]
+    z = np.asarray(lab["normal"], float)
+    x = np.array([1.0, 0.0, 0.0])
+    y = np.cross(z, x)
+    place = np.column_stack([x, y, z, np.asarray(lab["base"], float)])   # 3 x 4: text plane -> world
+    times, solid = [], None
+    for i in range(n):
+        t0 = time.perf_counter()
+        polys, (x0, y0, x1, y1) = text_outline(lab["text"])
+        k = lab["height"] / (y1 - y0)
+        polys = [(p - ((x0 + x1) / 2, (y0 + y1) / 2)) * k for p in polys]
+        if lab["turned"]:
+            polys = [np.stack([-q[:, 1], q[:, 0]], axis=1) for q in polys]
+        text = CrossSection(polys, FillRule.EvenOdd).simplify(0.01 * lab["height"]).extrude(lab["length"])
+        body = Manifold.batch_boolean([box(*spec["cell"])] + [box(*t) for t in spec["tabs"]], OpType.Add)
+        tools = [box(*nb) for nb in spec["notches"]] + [box(*spec["pocket"]), text.transform(place)]
+        solid = Manifold.batch_boolean([body] + tools, OpType.Subtract)
+        m = solid.to_mesh()
+        write_stl(out / f"bx-{i % 2}.stl", np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts))
+        times.append(time.perf_counter() - t0)
+    return times
+
+
 def bench_pipeline(design, out):
     from brickwork.deliverables import WRITERS
     from brickwork.pipeline import build
@@ -208,6 +246,9 @@ def main(argv=None) -> int:
 
         r, times = bench_brickwork(model, ROW, COL, args.n, tmp)
         bw = float(np.mean(times))
+        box_times = bench_boxes(spec, args.n, tmp)
+        bx = float(np.mean(box_times))
+        bx_ok, bx_vol, bx_tris = stl_check(tmp / f"bx-{(args.n - 1) % 2}.stl")
         units, secs = bench_pipeline(design, tmp / "build")
 
         bw_ok, bw_vol, bw_tris = stl_check(tmp / f"bw-{(args.n - 1) % 2}.stl")
@@ -241,6 +282,12 @@ def main(argv=None) -> int:
           f"{occ_vol:12.1f}")
     print(f"{'brickwork':12} {1e3 * bw:9.2f} {1e3 * min(times):8.2f} {bw_tris:9d} {str(bw_ok):>7} "
           f"{bw_vol:12.1f}")
+    print(f"{'same boxes':12} {1e3 * bx:9.2f} {1e3 * min(box_times):8.2f} {bx_tris:9d} {str(bx_ok):>7} "
+          f"{bx_vol:12.1f}")
+    print("  brickwork: the unit built from the design (joints, sections, pocket and label derived "
+          "from the surface; its joint caches dropped before each build, so all four joints are "
+          "computed); same boxes: brickwork's solid pipeline (manifold3d, its label, float32 STL) "
+          "on the boxes build123d is given")
     print(f"brickwork pipeline, whole {units}-unit wall, 1 worker, no deliverables: "
           f"{1e3 * secs / units:.2f} ms/unit ({units / secs:.0f} units/s, model setup and manifest included)")
     print(f"volumes: build123d {occ_vol:.1f} vs brickwork {bw_vol:.1f} mm^3 ({100 * dv:+.2f} %): "
@@ -253,6 +300,10 @@ def main(argv=None) -> int:
     print(f"ratio build123d / brickwork per unit: {ratio:.1f}x (target >= {TARGET:.0f}x): "
           f"{'PASS' if ok else 'FAIL'} (fastest build of each: {ratio_min:.1f}x; first builds "
           f"{1e3 * occ['first_s']:.0f} / {1e3 * times[0]:.1f} ms)")
+    print(f"like for like (both given the same boxes and text): build123d / brickwork "
+          f"{occ['per_unit_s'] / bx:.1f}x (fastest builds {occ['min_s'] / min(box_times):.1f}x); "
+          f"volume {bx_vol:.1f} mm^3, closed {bx_ok} (information: the target above is judged "
+          "on the whole unit build)")
     return 0 if ok else 1
 
 

@@ -31,7 +31,7 @@ WRITERS: list[tuple[str, str]] = [
 
 # writers that share their per-unit or per-plate work out over worker processes
 # (``workers=`` keyword; the same bytes for any number)
-PARALLEL_WRITERS = frozenset({"plates"})
+PARALLEL_WRITERS = frozenset({"plates", "rhino"})
 
 
 def written(skip: frozenset = frozenset()) -> list[str]:

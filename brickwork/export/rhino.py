@@ -24,7 +24,9 @@ The bytes are deterministic: object and layer ids are name-based UUIDs, and the
 two things openNURBS stamps into every file - the path it was written to and the
 time - are replaced by ``model.3dm`` and 2000-01-01 00:00 (see
 :func:`_normalise`). Memory: rhino3dm holds the whole model before it writes, so
-this writer needs about the size of all unit meshes at once (the others stream).
+this writer needs about the size of all unit meshes at once (the others stream);
+with several workers each holds its share of the units and writes it, and the
+shares are joined into one file (the same bytes as one worker writes).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from __future__ import annotations
 import struct
 import uuid
 import zlib
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -51,18 +54,56 @@ def _uid(kind: str, name: str) -> uuid.UUID:
     return uuid.uuid5(_NAMESPACE, f"{kind}:{name}")
 
 
-def write_3dm(out, model=None, design=None) -> Path:
+def write_3dm(out, model=None, design=None, workers: int = 1) -> Path:
     """Write ``OUT/model.3dm`` from ``OUT/manifest.json`` and ``OUT/units/*.stl``.
 
     ``model`` (the build's, or None to rebuild it from the manifest) supplies the
-    design surface. Returns the path written.
+    design surface. With ``workers`` > 1 the units are shared out: each forked worker
+    writes an archive of the layers and its run of units (the first also the
+    surface), and their object records are joined into one file in unit order -
+    the same bytes as one archive of everything, since openNURBS writes every
+    object record on its own, from that object alone. Returns the path written.
     """
-    import rhino3dm
+    from brickwork.job.pool import fork_map
 
     out = Path(out)
     manifest = folder.load(out)
     design = folder.design_of(manifest, design)
     model = folder.model_of(manifest, model)
+    units = folder.unit_entries(manifest)
+    parts = max(1, min(int(workers or 1), len(units) // _MIN_UNITS_PER_PART))
+    size, extra = divmod(len(units), parts)
+    spans, start = [], 0
+    for k in range(parts):
+        spans.append((start, start + size + (1 if k < extra else 0)))
+        start = spans[-1][1]
+
+    final = out / FILE_NAME
+    raws = [out / f".{FILE_NAME}.raw{k}" for k in range(parts)]
+
+    def part(k: int) -> int:
+        f = _archive(out, manifest, design, model, units[spans[k][0]:spans[k][1]], surface=k == 0)
+        if not f.Write(str(raws[k]), ARCHIVE_VERSION):
+            raise OSError(f"rhino3dm could not write {raws[k]}")
+        return k
+
+    try:
+        fork_map(part, range(parts), parts, chunks_per_worker=1)
+        with folder.replacing(final) as tmp:
+            _normalise(raws[0], tmp, FILE_NAME, raws[1:])
+    finally:
+        for raw in raws:
+            raw.unlink(missing_ok=True)
+    return final
+
+
+_MIN_UNITS_PER_PART = 16    # fewer units per worker are not worth a process
+
+
+def _archive(out: Path, manifest: dict, design, model, units: list[dict], surface: bool = True):
+    """A ``rhino3dm.File3dm`` with the layers, the design surface (when ``surface``) and ``units``."""
+    import rhino3dm
+
     unit = design.units
     scale = factor(manifest["length_unit"]) / factor(unit)     # STL units -> file units
 
@@ -76,22 +117,21 @@ def write_3dm(out, model=None, design=None) -> Path:
         layer.Id = _uid("layer", name)
         layers[name] = f.Layers.Add(layer)
 
-    surface, representation = design_surface(model, 1.0 / factor(unit))
-    attrs = rhino3dm.ObjectAttributes()
-    attrs.Name = SURFACE_LAYER
-    attrs.LayerIndex = layers[SURFACE_LAYER]
-    attrs.Id = _uid("surface", SURFACE_LAYER)
-    attrs.SetUserString("form", design.form.kind)
-    attrs.SetUserString("representation", representation)
-    f.Objects.AddSurface(surface, attrs)
+    if surface:
+        nurbs, representation = design_surface(model, 1.0 / factor(unit))
+        attrs = rhino3dm.ObjectAttributes()
+        attrs.Name = SURFACE_LAYER
+        attrs.LayerIndex = layers[SURFACE_LAYER]
+        attrs.Id = _uid("surface", SURFACE_LAYER)
+        attrs.SetUserString("form", design.form.kind)
+        attrs.SetUserString("representation", representation)
+        f.Objects.AddSurface(nurbs, attrs)
 
-    for e, V, F in folder.iter_unit_meshes(out, folder.unit_entries(manifest)):
+    for e, V, F in folder.iter_unit_meshes(out, units):
         mesh = rhino3dm.Mesh()
-        add_vertex, add_face = mesh.Vertices.Add, mesh.Faces.AddFace
-        for x, y, z in (V * scale).tolist():
-            add_vertex(x, y, z)
-        for a, b, c in F.tolist():
-            add_face(a, b, c)
+        # one call per vertex and per face (rhino3dm has no bulk setter); map() spares the loop
+        deque(map(mesh.Vertices.Add, *(V * scale).T.tolist()), 0)
+        deque(map(mesh.Faces.AddFace, *F.T.tolist()), 0)
         attrs = rhino3dm.ObjectAttributes()
         attrs.Name = e["id"]
         attrs.LayerIndex = layers[e["typology"]]
@@ -99,17 +139,7 @@ def write_3dm(out, model=None, design=None) -> Path:
         for key, value in unit_strings(e).items():
             attrs.SetUserString(key, value)
         f.Objects.AddMesh(mesh, attrs)
-
-    final = out / FILE_NAME
-    raw = out / f".{FILE_NAME}.raw"
-    try:
-        if not f.Write(str(raw), ARCHIVE_VERSION):
-            raise OSError(f"rhino3dm could not write {raw}")
-        with folder.replacing(final) as tmp:
-            _normalise(raw, tmp, FILE_NAME)
-    finally:
-        raw.unlink(missing_ok=True)
-    return final
+    return f
 
 
 def unit_strings(e: dict) -> dict[str, str]:
@@ -191,6 +221,8 @@ _PROPERTIES_TABLE = 0x10000014
 _ORIGINAL_FILE_NAME = 0x20008027
 _REVISION_HISTORY = 0x20008021
 _END_OF_FILE = 0x00007FFF
+_OBJECT_TABLE = 0x10000013     # TCODE_OBJECT_TABLE: no CRC of its own, records inside
+_END_OF_TABLE = 0xFFFFFFFF
 _SHORT = 0x80000000             # typecode bit: the 8-byte field is a value, no data follows
 _HAS_CRC = 0x00008000           # typecode bit: the data ends with a CRC-32 of itself
 _HEADER = struct.Struct("<Iq")  # typecode, length (openNURBS >= 5 archives)
@@ -221,14 +253,17 @@ def _fixed_revision_history(data: bytes) -> bytes:
     return bytes(out)
 
 
-def _normalise(src: Path, dst: Path, file_name: str) -> None:
+def _normalise(src: Path, dst: Path, file_name: str, extra: list[Path] = ()) -> None:
     """Copy the 3dm archive ``src`` to ``dst`` with its stamps made constant.
 
     openNURBS records the path the file was written to (a temporary one here)
     and the time of writing; both change the bytes from build to build. The
     properties table is rebuilt with ``file_name`` and :data:`FIXED_TIME`, every
     other chunk is copied as it is, and the end-of-file chunk gets the new length.
+    The object records of the archives ``extra`` (written alike: the same tables
+    but for their objects) are appended, in order, to the object table of ``src``.
     """
+    tables = [_object_table(p) for p in extra]
     with open(src, "rb") as fi, open(dst, "wb") as fo:
         head = fi.read(32)
         if not head.startswith(b"3D Geometry File Format "):
@@ -250,15 +285,58 @@ def _normalise(src: Path, dst: Path, file_name: str) -> None:
                 fo.write(chunk)
                 written += len(chunk)
                 continue
+            if typecode == _OBJECT_TABLE and tables:
+                # its records, the extra archives' records, then its end-of-table mark
+                fo.write(_HEADER.pack(typecode, size + sum(n for _, _, n in tables)))
+                written += _HEADER.size + _copy(fi, fo, size - _HEADER.size, src)
+                for path, offset, n in tables:
+                    with open(path, "rb") as fx:
+                        fx.seek(offset)
+                        written += _copy(fx, fo, n, path)
+                end = fi.read(_HEADER.size)
+                if len(end) < _HEADER.size or _HEADER.unpack(end)[0] != _END_OF_TABLE:
+                    raise OSError(f"{src}: 3dm object table does not end with its end-of-table mark")
+                fo.write(end)
+                written += len(end)
+                continue
             fo.write(raw)
-            written += len(raw)
-            while size:
-                block = fi.read(min(size, 1 << 22))
-                if not block:
-                    raise OSError(f"{src}: truncated 3dm archive")
-                fo.write(block)
-                size -= len(block)
-                written += len(block)
+            written += len(raw) + _copy(fi, fo, size, src)
+
+
+def _copy(fi, fo, size: int, name) -> int:
+    """Copy ``size`` bytes from ``fi`` to ``fo``; returns ``size``."""
+    left = size
+    while left:
+        block = fi.read(min(left, 1 << 22))
+        if not block:
+            raise OSError(f"{name}: truncated 3dm archive")
+        fo.write(block)
+        left -= len(block)
+    return size
+
+
+def _object_table(path: Path) -> tuple[Path, int, int]:
+    """``(path, offset, length)`` of the object records in the 3dm archive ``path`` (the
+    object table's content without its end-of-table mark)."""
+    with open(path, "rb") as fi:
+        if not fi.read(32).startswith(b"3D Geometry File Format "):
+            raise OSError(f"{path} is not a 3dm archive")
+        while True:
+            raw = fi.read(_HEADER.size)
+            if len(raw) < _HEADER.size:
+                raise OSError(f"{path}: 3dm archive has no object table")
+            typecode, length = _HEADER.unpack(raw)
+            size = 0 if typecode & _SHORT else length
+            if typecode == _OBJECT_TABLE:
+                start = fi.tell()
+                fi.seek(start + size - _HEADER.size)
+                end = fi.read(_HEADER.size)
+                if len(end) < _HEADER.size or _HEADER.unpack(end)[0] != _END_OF_TABLE:
+                    raise OSError(f"{path}: 3dm object table does not end with its end-of-table mark")
+                return path, start, size - _HEADER.size
+            if typecode == _END_OF_FILE:
+                raise OSError(f"{path}: 3dm archive has no object table")
+            fi.seek(size, 1)
 
 
 def _fixed_properties(table: bytes, file_name: str) -> bytes:

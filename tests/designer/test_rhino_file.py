@@ -145,3 +145,15 @@ def test_bytes_carry_no_path_or_time(folders, tmp_path):
     copy = tmp_path / "elsewhere"
     shutil.copytree(out, copy)
     assert write_3dm(copy).read_bytes() == data                  # another folder, another time
+
+
+@pytest.mark.parametrize("workers", [2, 3])
+def test_workers_write_the_same_bytes(built, tmp_path, workers):
+    # 64 units: shared out over the workers, their object records joined into one file
+    out = built("standard-wall")
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    data = (out / "model.3dm").read_bytes()
+    assert write_3dm(copy).read_bytes() == data
+    assert write_3dm(copy, workers=workers).read_bytes() == data
+    assert not [p.name for p in copy.iterdir() if p.name.startswith(".")]    # no raw archive left behind

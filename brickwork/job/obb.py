@@ -115,7 +115,8 @@ def _hull(points):
 
     # Trimesh(process=True): nothing to merge at tol.merge
     stacked = (vertices * (10**_MERGE_DIGITS)).round().astype(np.int64)
-    if len(np.unique(stacked, axis=0)) != len(vertices):
+    rows = stacked[np.lexsort((stacked[:, 2], stacked[:, 1], stacked[:, 0]))]
+    if np.any(np.all(rows[1:] == rows[:-1], axis=1)):
         raise _Fallback
     # fix_normals(multibody=False): watertight and consistently wound, so no fix_winding ...
     edges = faces[:, [0, 1, 1, 2, 2, 0]].reshape((-1, 2))
@@ -136,8 +137,8 @@ def _hull(points):
     if not volume6 > 1e-9 * scale**3:
         raise _Fallback
     # the face_normals setter keeps the hull's normals when its first faces agree with them
-    check = _normals_check(vertices[faces[:20]])
-    if not np.allclose(check, normals[:20]):
+    check, first = _normals_check(vertices[faces[:20]]), normals[:20]
+    if not np.all(np.abs(check - first) <= 1e-8 + 1e-5 * np.abs(first)):     # np.allclose, NaN fails
         raise _Fallback
     return vertices, faces, normals
 
@@ -203,12 +204,14 @@ def _oriented_bounds(vertices, faces, hull_normals):
 
     spherical_coords = _vector_to_spherical(_vector_hemisphere(hull_normals))
     spherical_unique = _unique_rows_digits(spherical_coords, 1)
-    matrices = [_spherical_matrix(*s).T for s in spherical_coords[spherical_unique]]
-    normals = _spherical_to_vector(spherical_coords[spherical_unique])
+    directions = spherical_coords[spherical_unique]
+    normals = _spherical_to_vector(directions)
 
+    # trimesh's loop over the directions, run only on those that can hold the smallest box
     min_2D = None
     min_volume = np.inf
-    for normal, to_2D in zip(normals, matrices):
+    for d in _contenders(vertices, hull_normals, hull_adj, hull_edge, normals, directions):
+        normal, to_2D = normals[d], _spherical_matrix(*directions[d]).T
         side = np.dot(hull_normals, normal) > -1e-10
         if not side.any():
             continue
@@ -253,6 +256,76 @@ def _oriented_bounds(vertices, faces, hull_normals):
     to_origin = np.dot(flip, to_origin)
     min_extents = min_extents[order]
     return to_origin, min_extents
+
+
+_NEAR_TIE = 1e-6         # relative: directions whose box is this close to the smallest are checked exactly
+_BLOCK = 1 << 22         # most elements of a (directions, edges, edges) array; past that, the loop alone
+
+
+def _contenders(vertices, hull_normals, hull_adj, hull_edge, normals, directions) -> list[int]:
+    """Indices (ascending) of the directions trimesh's loop must visit to find its box.
+
+    trimesh keeps the first direction of smallest box volume. The volumes of all the
+    directions are computed here at once (the same formulas as the loop, batched, so
+    they may differ from the loop's in the last bits); only the directions within
+    :data:`_NEAR_TIE` of the smallest, and those whose silhouette the batch cannot
+    decide as the loop does (a face or an edge within rounding of the loop's
+    thresholds), go back to the exact loop. The winner is among them, and it comes
+    first among them, so the loop over them picks it as the loop over all would.
+    """
+    D = len(directions)
+    everything = list(range(D))
+    if D <= 2:
+        return everything
+    cmax = float(np.abs(vertices).max())
+    # the loop's thresholds, and how far the batch's rounding can move a value from the loop's
+    s_band, n_band = 1e-12, 1e-14 * (cmax + 1.0)
+    # the rotations to_2D[:3, :3] = spherical_matrix(theta, phi).T[:3, :3], all at once
+    theta, phi = directions.T
+    st, ct, sp, cp = np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi)
+    R = np.empty((D, 3, 3))
+    R[:, 0, 0], R[:, 1, 0], R[:, 2, 0] = cp * ct, -st, sp * ct
+    R[:, 0, 1], R[:, 1, 1], R[:, 2, 1] = cp * st, ct, sp * st
+    R[:, 0, 2], R[:, 1, 2], R[:, 2, 2] = -sp, 0.0, cp
+    S = hull_normals @ np.asarray(normals).T                     # (F, D)
+    side = S > -1e-10
+    unsure = (np.abs(S + 1e-10) < s_band).any(axis=0)
+    live = side.any(axis=0)                                      # the loop skips the others
+    sil = (side[hull_adj[0]] ^ side[hull_adj[1]]).T              # (D, A) silhouette edges
+    P = np.einsum("dij,nj->dni", R, vertices)                    # (D, N, 3)
+    height = P[:, :, 2].max(axis=1) - P[:, :, 2].min(axis=1)
+    # each direction's silhouette edges, gathered to the front (padded with its first one,
+    # which changes no maximum or minimum)
+    count = sil.sum(axis=1)
+    K = int(count.max())
+    if K == 0 or D * K * K > _BLOCK:
+        return everything
+    eidx = np.argsort(~sil, axis=1, kind="stable")[:, :K]
+    eidx = np.where(np.arange(K) < count[:, None], eidx, eidx[:, :1])
+    P2 = P[:, :, :2]
+    E0 = np.take_along_axis(P2, hull_edge[eidx, 0][..., None], axis=1)     # (D, K, 2)
+    ev = np.take_along_axis(P2, hull_edge[eidx, 1][..., None], axis=1) - E0
+    norm = np.sqrt((ev**2).sum(axis=2))
+    unsure |= (np.abs(norm - 1e-10) < n_band).any(axis=1)
+    rows = norm > 1e-10                                          # the loop's unit edge directions
+    unsure |= live & ~rows.any(axis=1)                           # the loop has no rectangle there
+    u = ev / np.where(rows, norm, 1.0)[..., None]
+    perp = np.stack([-u[..., 1], u[..., 0]], axis=2)
+    E0t = E0.transpose(0, 2, 1)
+    x, y = u @ E0t, perp @ E0t                                   # (D, K, K): row edge, column point
+    w = x.max(axis=2) - x.min(axis=2)
+    h = y.max(axis=2) - y.min(axis=2)
+    area = np.where(rows, w * h, np.inf).min(axis=1)
+    volume = area * height
+    sure = live & ~unsure
+    if not np.isfinite(volume[sure]).all() or not sure.any():
+        return everything
+    extent = float(height[sure].min())
+    if not extent > 0.0 or cmax / extent > 1e6:                  # the batch's rounding could matter
+        return everything
+    smallest = float(volume[sure].min())
+    keep = unsure | (live & (volume <= smallest * (1.0 + _NEAR_TIE)))
+    return [int(d) for d in np.nonzero(keep)[0]]
 
 
 def _unitize_valid(vectors):

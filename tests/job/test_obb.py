@@ -35,6 +35,9 @@ def _point_sets():
         n = int(rng.integers(2, 5))
         grid = np.array(np.meshgrid(*[np.arange(n, dtype=float)] * 3)).reshape(3, -1).T
         yield f"grid{i}", grid * rng.uniform(0.5, 5)  # coplanar points on every face
+        near = corners + 0.0
+        near[:3] += rng.normal(size=(3, 3)) * 1e-10
+        yield f"near{i}", np.vstack([corners, near[:3]])  # hull vertices trimesh merges: trimesh's path
 
 
 @pytest.mark.parametrize("name,P", list(_point_sets()), ids=lambda x: x if isinstance(x, str) else "")

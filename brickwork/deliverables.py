@@ -44,12 +44,19 @@ def write_deliverables(out: Path, model, design, skip: frozenset = frozenset(), 
     """Run every writer not named in ``skip``; returns the names written."""
     import importlib
 
+    from brickwork.export import folder
+
     done = []
-    for name, target in WRITERS:
-        if name in skip:
-            continue
-        module, fn = target.split(":")
-        extra = {"workers": workers} if name in PARALLEL_WRITERS and workers > 1 else {}
-        getattr(importlib.import_module(module), fn)(Path(out), model, design, **extra)
-        done.append(name)
+    with folder.keeping_unit_meshes():    # each writer reads every unit's STL: read and merge it once
+        if workers > 1 and PARALLEL_WRITERS - skip:
+            # read here, before the writers fork their workers, which then inherit the meshes
+            for e in folder.load(out)["units"]:
+                folder.read_unit_mesh(Path(out) / e["file"])
+        for name, target in WRITERS:
+            if name in skip:
+                continue
+            module, fn = target.split(":")
+            extra = {"workers": workers} if name in PARALLEL_WRITERS and workers > 1 else {}
+            getattr(importlib.import_module(module), fn)(Path(out), model, design, **extra)
+            done.append(name)
     return done

@@ -43,8 +43,47 @@ def iter_unit_meshes(out, units):
     """
     out = Path(out)
     for e in units:
-        V, F = read_stl(out / e["file"])
+        V, F = read_unit_mesh(out / e["file"])
         yield e, V, F
+
+
+# meshes kept by `keeping_unit_meshes`: {path: (V, F)}, and the bytes left to keep more
+_KEPT: dict | None = None
+_ROOM = [0]
+KEEP_BYTES = 64 << 20      # about 3000 units of a few hundred vertices
+
+
+@contextmanager
+def keeping_unit_meshes(max_bytes: int = KEEP_BYTES):
+    """Within the block, :func:`read_unit_mesh` keeps the meshes it reads (``max_bytes`` of
+    arrays at most; past that it reads as before), so that the writers that run one after
+    the other read and merge each STL once instead of once each. The arrays handed out are
+    read-only. Worker processes forked inside the block inherit what was kept before the fork.
+    """
+    global _KEPT
+    outer, room = _KEPT, _ROOM[0]
+    _KEPT, _ROOM[0] = {}, int(max_bytes)
+    try:
+        yield
+    finally:
+        _KEPT, _ROOM[0] = outer, room
+
+
+def read_unit_mesh(path) -> tuple:
+    """``read_stl(path)``, or the mesh kept from an earlier read (see :func:`keeping_unit_meshes`)."""
+    if _KEPT is None:
+        return read_stl(path)
+    key = os.path.abspath(path)
+    mesh = _KEPT.get(key)
+    if mesh is None:
+        mesh = read_stl(path)
+        size = mesh[0].nbytes + mesh[1].nbytes
+        if size <= _ROOM[0]:
+            for a in mesh:
+                a.flags.writeable = False
+            _KEPT[key] = mesh
+            _ROOM[0] -= size
+    return mesh
 
 
 def design_of(manifest: dict, design=None):
@@ -101,4 +140,4 @@ def replacing(path):
         raise
 
 
-__all__ = ["unit_entries", "plate_of", "iter_unit_meshes", "design_of", "model_of", "load", "replacing"]
+__all__ = ["unit_entries", "plate_of", "iter_unit_meshes", "keeping_unit_meshes", "read_unit_mesh", "design_of", "model_of", "load", "replacing"]

@@ -28,7 +28,7 @@ import numpy as np
 
 from brickwork.errors import DesignError
 from brickwork.export.manifest import read_manifest, round_sig, write_manifest
-from brickwork.export.stl import read_stl
+from brickwork.export.folder import read_unit_mesh
 from brickwork.job.orientation import Orientation, orient, unit_frame
 from brickwork.job.packing import lower_bound, pack_2d, pack_3d, plate_count
 from brickwork.job.threemf import write_3mf
@@ -62,7 +62,7 @@ def orient_units(out: Path, entries, printer, mm_per_unit: float, model=None, pr
     from brickwork.job.pool import fork_map
 
     def one(e):
-        V, F = read_stl(Path(out) / e["file"])
+        V, F = read_unit_mesh(Path(out) / e["file"])
         frame = unit_frame(model, int(e["row"]), int(e["column"])) if model is not None else None
         o = orient(V * mm_per_unit, F, printer, frame)
         return UnitPrint(e["id"], int(e["row"]), int(e["column"]), e["file"], o)
@@ -126,7 +126,7 @@ def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_
 
         def meshes():
             for i in members:
-                V, F = read_stl(Path(out) / prints[i].file)
+                V, F = read_unit_mesh(Path(out) / prints[i].file)
                 yield prints[i].id, V.astype(np.float32), F
 
         mats = []

@@ -24,6 +24,7 @@ facets stand off by more are refined until none does (or MAX_SEGMENTS).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,13 +131,15 @@ def _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tol):
     their edges, and its middle stands off by |X_uv| du dv / 4. Both directions
     of such cells are split until that stays within the chord tolerance.
     """
-    for _ in range(3):
-        worst = np.zeros((len(u) - 1, len(v) - 1))
-        s, _, _, n = surface.frame(u[:, None], v[None, :])
+    worst = np.zeros((len(u) - 1, len(v) - 1))
+    step = max(1, _STANDOFF_BLOCK // len(v))     # cell corners in blocks of columns (memory flat)
+    for i in range(0, len(u) - 1, step):
+        s, _, _, n = surface.frame(u[i:i + step + 1, None], v[None, :])
         for t in (0.0, thickness):
             x = s + sign * t * n
             d = x[1:, 1:] - x[1:, :-1] - x[:-1, 1:] + x[:-1, :-1]   # ~ X_uv du dv per cell
-            worst = np.maximum(worst, np.linalg.norm(d, axis=-1))
+            worst[i:i + step] = np.maximum(worst[i:i + step], np.linalg.norm(d, axis=-1))
+    for _ in range(3):
         sag = worst / (4.0 * nu[:, None] * nv[None, :])
         if sag.max() <= chord_tol:
             break
@@ -164,7 +167,22 @@ def _lattice(breaks, counts):
     return np.concatenate(vals), np.array(idx)
 
 
-def _standoff(surface, sign, t, p, u, v, bound):
+def _standoff_folded(shell, closed_u, surface, sign, t, p, u, v, bound):
+    """:func:`_standoff_smooth` on a folded surface: to each sample's own strip's sheet."""
+    from .unit.shell import project_on_sheets, sheet, strips
+
+    shape = p.shape[:-1]
+    p, u, v = p.reshape(-1, 3), np.broadcast_to(u, shape).ravel(), np.broadcast_to(v, shape).ravel()
+    bounds = (strips(shell.creases[0], u), strips(shell.creases[1], v))
+    d = np.linalg.norm(p - sheet(shell, u, v, np.full_like(u, t), bounds), axis=-1)
+    far = d > bound
+    if far.any():
+        cut = tuple((lo if lo is None else lo[far], hi if hi is None else hi[far]) for lo, hi in bounds)
+        d[far] = np.minimum(d[far], project_on_sheets(shell, closed_u, p[far], u[far], v[far], t, cut))
+    return d.reshape(shape)
+
+
+def _standoff_smooth(surface, sign, t, p, u, v, bound):
     """Distances (...,) from points p (..., 3) to the face X(., ., t), starting from (u, v).
 
     The distance to X(u, v) is an upper bound; only points farther than ``bound`` from it
@@ -190,32 +208,41 @@ def _standoff(surface, sign, t, p, u, v, bound):
     return d
 
 
-def facet_standoff(surface, sign, thickness, lu, lv, bound=0.0):
+def facet_standoff(surface, sign, thickness, lu, lv, bound=0.0, shell=None):
     """Measured stand-off (mm) of the lattice's facets from the surface and its offset.
 
     Returns ``(eu, ev, ed)``: per quad (len(lu) - 1, len(lv) - 1), the worst over both faces
     of its u-edge midpoints, of its v-edge midpoints, and of its diagonal midpoint and two
     triangle centroids (quad (i, j) split along (i, j) - (i + 1, j + 1), as the units are).
     Figures up to ``bound`` may be upper bounds (the distance to the surface point at the
-    sample's parameters, not projected).
+    sample's parameters, not projected). With the ``shell`` of a folded surface the lattice
+    points on crease lines are offset along their mitre (:meth:`Shell.mitred`), as the units'
+    are, and every sample is measured against its own strip's sheet (:func:`sheet`), as
+    ``brickwork check`` measures it (the lattice must have a line on every crease).
     """
     lu, lv = np.asarray(lu, float), np.asarray(lv, float)
     # in blocks of lattice columns (every value is per point: the same figures), so the
     # measurement's temporaries stay a few MiB however large the grid
     step = max(1, _STANDOFF_BLOCK // max(len(lv), 1))
     if len(lu) - 1 > step:
-        parts = [_facet_standoff(surface, sign, thickness, lu[i:i + step + 1], lv, bound)
+        parts = [_facet_standoff(surface, sign, thickness, lu[i:i + step + 1], lv, bound, shell)
                  for i in range(0, len(lu) - 1, step)]
         return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
-    return _facet_standoff(surface, sign, thickness, lu, lv, bound)
+    return _facet_standoff(surface, sign, thickness, lu, lv, bound, shell)
 
 
 _STANDOFF_BLOCK = 1 << 14      # lattice points per block of facet_standoff
 
 
-def _facet_standoff(surface, sign, thickness, lu, lv, bound):
+def _facet_standoff(surface, sign, thickness, lu, lv, bound, shell=None):
     U, V = np.meshgrid(lu, lv, indexing="ij")
     s, _, _, n = surface.frame(U, V)
+    folded = shell is not None and bool(shell.creases[0].size or shell.creases[1].size)
+    if folded:
+        n = shell.mitred(U, V, n)
+        _standoff = functools.partial(_standoff_folded, shell, bool(getattr(surface, "closed_u", False)))
+    else:
+        _standoff = _standoff_smooth
     du, dv = np.diff(lu)[:, None], np.diff(lv)[None, :]
     u0, v0 = lu[:-1, None] + 0 * dv, lv[None, :-1] + 0 * du
     shape = (len(lu) - 1, len(lv) - 1)
@@ -259,7 +286,7 @@ def _quad_factors(eu, ev, ed, target):
     return fu, fv
 
 
-def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
+def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol, lattice=None, shell=None):
     """Refine columns / rows until every facet lies within REFINE_TARGET x chord_tol.
 
     Each round measures the facets (:func:`facet_standoff`) and asks, per grid cell, for the
@@ -271,7 +298,16 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
     to fall by 3 %) is a crease: its requests are withdrawn, and
     it keeps the counts it started with. So smooth surfaces are refined to the target and
     creased ones cost at most one round of trial.
+
+    ``lattice(nu, nv) -> (lu, ci, lv, ri)`` makes the lattice that is measured (default: equal
+    steps, :func:`_lattice`); on a folded surface it is the one the units get, with a line on
+    every fold (:func:`_with_creases`), measured with the folded ``shell`` as the check
+    measures it (:func:`facet_standoff`), so that facets beside a fold are refined like any
+    other (a fold inside a facet is what the pay test above withdraws; the units have none).
     """
+    if lattice is None:
+        def lattice(nu, nv):
+            return _lattice(u, nu) + _lattice(v, nv)
     target = REFINE_TARGET * chord_tol
     n0u, n0v = np.array(nu, dtype=int), np.array(nv, dtype=int)
     nu, nv = n0u.copy(), n0v.copy()
@@ -280,11 +316,8 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
     crease = np.zeros(want_u.shape, dtype=bool)
     prev = None                                                            # (stand-off, nu, nv)
     for _ in range(_REFINE_ROUNDS):
-        lu, ci = _lattice(u, nu)
-        lv, ri = _lattice(v, nv)
-        eu, ev, ed = facet_standoff(surface, sign, thickness, lu, lv, target)
-        worst = np.maximum(np.maximum(eu, ev), ed)
-        cell = np.maximum.reduceat(np.maximum.reduceat(worst, ci[:-1], axis=0), ri[:-1], axis=1)
+        lu, ci, lv, ri = lattice(nu, nv)
+        cell, ku, kv = _cell_standoff(surface, sign, thickness, lu, ci, lv, ri, target, shell)
         if prev is not None:
             e0, pu, pv = prev
             refined = (nu[:, None] != pu[:, None]) | (nv[None, :] != pv[None, :])
@@ -298,9 +331,6 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
             want_u[new], want_v[new] = n0u[np.nonzero(new)[0]], n0v[np.nonzero(new)[1]]
         over = (cell > target) & ~crease
         if over.any():
-            fu, fv = _quad_factors(eu, ev, ed, target)
-            ku = np.maximum.reduceat(np.maximum.reduceat(fu, ci[:-1], axis=0), ri[:-1], axis=1)
-            kv = np.maximum.reduceat(np.maximum.reduceat(fv, ci[:-1], axis=0), ri[:-1], axis=1)
             ask_u = np.ceil(nu[:, None] * ku - 1e-9).astype(int)
             ask_v = np.ceil(nv[None, :] * kv - 1e-9).astype(int)
             want_u = np.where(over, np.maximum(want_u, ask_u), want_u)
@@ -312,6 +342,34 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol):
         prev = (cell, nu, nv)
         nu, nv = new_u, new_v
     return nu, nv
+
+
+def _cell_standoff(surface, sign, thickness, lu, ci, lv, ri, target, shell):
+    """Per grid cell (columns, rows): the worst measured stand-off of its facets and the
+    refinement factors (ku, kv) its quads ask for (:func:`_quad_factors`; 1 where the cell
+    is within the target). Measured in blocks of whole columns of cells, each reduced to its
+    cells at once, so that no array of every facet of the grid is ever held (the figures are
+    per point and per cell: the same as measuring the whole lattice in one go)."""
+    columns, rows = len(ci) - 1, len(ri) - 1
+    cell = np.zeros((columns, rows))
+    ku, kv = np.ones((columns, rows)), np.ones((columns, rows))
+    per_column = max(1, _STANDOFF_BLOCK // max(len(lv), 1))       # lattice columns per block
+    c0 = 0
+    while c0 < columns:
+        c1 = c0 + 1
+        while c1 < columns and ci[c1 + 1] - ci[c0] <= per_column:
+            c1 += 1
+        i0, i1 = int(ci[c0]), int(ci[c1])
+        eu, ev, ed = facet_standoff(surface, sign, thickness, lu[i0:i1 + 1], lv, target, shell)
+        starts = np.asarray(ci[c0:c1]) - i0
+        worst = np.maximum(np.maximum(eu, ev), ed)
+        cell[c0:c1] = np.maximum.reduceat(np.maximum.reduceat(worst, starts, axis=0), ri[:-1], axis=1)
+        if (cell[c0:c1] > target).any():
+            fu, fv = _quad_factors(eu, ev, ed, target)
+            ku[c0:c1] = np.maximum.reduceat(np.maximum.reduceat(fu, starts, axis=0), ri[:-1], axis=1)
+            kv[c0:c1] = np.maximum.reduceat(np.maximum.reduceat(fv, starts, axis=0), ri[:-1], axis=1)
+        c0 = c1
+    return cell, ku, kv
 
 
 def _root(a, b, c):
@@ -335,19 +393,34 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     nu = _segments_needed(surface, sign, thickness, u, True, chord_tolerance)
     nv = _segments_needed(surface, sign, thickness, v, False, chord_tolerance)
     nu, nv = _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
-    nu, nv = _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
-    lu, ci = _lattice(u, nu)
-    lv, ri = _lattice(v, nv)
     cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
+    lattice = None
     if len(cu) or len(cv):
-        # the deepest offset any solid of a unit reaches (the pocket's top, see unit/void.py)
+        # a line on every fold that matters, none within the keep-out beside a concave one,
+        # measured and refined as the units get it (the deepest offset any solid of a unit
+        # reaches is the pocket's top, see unit/void.py)
+        from .unit.shell import Shell
+
         reach = offset_reach(thickness, chord_tolerance)
-        if len(cu):
-            cu = _significant(surface, reach, cu, True)
-            lu, ci = _with_creases(lu, u, cu, _keep_out(surface, sign, reach, cu, True))
-        if len(cv):
-            cv = _significant(surface, reach, cv, False)
-            lv, ri = _with_creases(lv, v, cv, _keep_out(surface, sign, reach, cv, False))
+        folds = []
+        for c, along, breaks in ((cu, True, u), (cv, False, v)):
+            c = _significant(surface, reach, c, along) if len(c) else c
+            folds.append((breaks, c, _keep_out(surface, sign, reach, c, along)) if len(c) else None)
+
+        def lattice(nu, nv):
+            out = []
+            for counts, (breaks, fold) in zip((nu, nv), ((u, folds[0]), (v, folds[1]))):
+                vals, index = _lattice(breaks, counts)
+                if fold is not None:
+                    vals, index = _with_creases(vals, *fold)
+                out += [vals, index]
+            return tuple(out)
+
+        shell = Shell(surface, sign, thickness)
+    else:
+        shell = None
+    nu, nv = _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tolerance, lattice, shell)
+    lu, ci, lv, ri = lattice(nu, nv) if lattice is not None else _lattice(u, nu) + _lattice(v, nv)
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)
 
 
@@ -405,11 +478,15 @@ def offset_reach(thickness: float, chord_tolerance: float) -> float:
     return thickness + max(0.1 * thickness, 5.0 * chord_tolerance)
 
 
+_SNAP = 0.2       # x lattice step: a line that close to a crease moves onto it
+
+
 def _with_creases(vals, breaks, creases, keep_out=None):
     """Lattice values with a line on every crease (a polyline corner, a C0 knot), and the
     index of every break: facets then never straddle a fold (which no density cures),
     and the offset of the crease line is mitred (:meth:`Shell.mitred`). A crease within a
-    hundredth of a step of a lattice line moves that line onto it (a cell boundary stays).
+    fifth of a step of a lattice line moves that line onto it, so that no sliver of facets
+    lies beside a fold (a cell boundary stays; within a hundredth of a step it is the fold's line).
     Lines within ``keep_out`` (:func:`_keep_out`) of a concave crease are dropped."""
     vals = np.array(vals, dtype=float)
     fixed = np.isin(vals, breaks)
@@ -441,9 +518,13 @@ def _with_creases(vals, breaks, creases, keep_out=None):
         k = int(np.searchsorted(vals, c))
         step = vals[k] - vals[k - 1]
         near = k if vals[k] - c <= c - vals[k - 1] else k - 1
-        if abs(vals[near] - c) > 1e-2 * step:
+        off = abs(vals[near] - c)
+        if fixed[near]:
+            if off > 1e-2 * step:       # (within a hundredth of a step the boundary is the fold's line)
+                add.append(c)
+        elif off > _SNAP * step:
             add.append(c)
-        elif not fixed[near]:
+        else:
             vals[near] = c
     vals = np.unique(np.concatenate([vals, add]))
     return vals, np.searchsorted(vals, breaks)

@@ -82,6 +82,65 @@ class Shell:
         return np.sqrt(gvv / det), np.sqrt(guu / det)
 
 
+def strips(creases: np.ndarray, a: np.ndarray):
+    """(lo, hi) of the interval between creases that holds each parameter ``a`` (arrays like
+    ``a``), or (None, None) when there is no crease in that direction."""
+    if not len(creases):
+        return None, None
+    edges = np.concatenate([[-np.inf], creases, [np.inf]])
+    k = np.searchsorted(creases, a)
+    return edges[k], edges[k + 1]
+
+
+_SHEET_H = 1e-7    # parameter step that continues a strip's sheet beyond its crease
+
+
+def sheet(shell: "Shell", u, v, t, bounds):
+    """X(u, v, t) for 1-D arrays, continued as a plane beyond the crease lines that bound each
+    sample's strip (``bounds`` = (:func:`strips` in u, in v)): the back face of a folded
+    surface is every strip's offset sheet, each extended to the mitre where it meets the next
+    (:meth:`Shell.mitred`), so a sample there is measured against its own strip's sheet
+    rather than against the other strip's."""
+    (ulo, uhi), (vlo, vhi) = bounds
+    if ulo is None and vlo is None:
+        return shell.points(u, v, t)
+    eps = 1e-9
+    uc = u if ulo is None else np.clip(u, ulo + eps, uhi - eps)
+    vc = v if vlo is None else np.clip(v, vlo + eps, vhi - eps)
+    x = shell.points(uc, vc, t)
+    if ulo is not None:
+        du = np.sign(0.5 * (ulo + uhi) - uc) * _SHEET_H          # a step that stays inside the strip
+        du = np.where(np.isfinite(du) & (du != 0), du, _SHEET_H)
+        x = x + ((u - uc) / du)[:, None] * (shell.points(uc + du, vc, t) - shell.points(uc, vc, t))
+    if vlo is not None:
+        dv = np.sign(0.5 * (vlo + vhi) - vc) * _SHEET_H
+        dv = np.where(np.isfinite(dv) & (dv != 0), dv, _SHEET_H)
+        x = x + ((v - vc) / dv)[:, None] * (shell.points(uc, vc + dv, t) - shell.points(uc, vc, t))
+    return x
+
+
+def project_on_sheets(shell: "Shell", closed_u: bool, p, u, v, t, bounds, steps: int = 4):
+    """Distances (n,) from points p (n, 3) to :func:`sheet` X(., ., t), Gauss-Newton from
+    (u, v) with finite-difference derivatives (``steps`` steps)."""
+    def clamp(u, v):
+        return (np.mod(u, 1.0) if closed_u else np.clip(u, 0.0, 1.0)), np.clip(v, 0.0, 1.0)
+
+    h = _SHEET_H
+    tt = np.full_like(u, t)
+    for _ in range(steps):
+        x = sheet(shell, u, v, tt, bounds)
+        xu = (sheet(shell, u + h, v, tt, bounds) - sheet(shell, u - h, v, tt, bounds)) / (2 * h)
+        xv = (sheet(shell, u, v + h, tt, bounds) - sheet(shell, u, v - h, tt, bounds)) / (2 * h)
+        r = p - x
+        a, b, c = (xu * xu).sum(-1), (xu * xv).sum(-1), (xv * xv).sum(-1)
+        ru, rv = (xu * r).sum(-1), (xv * r).sum(-1)
+        det = a * c - b * b
+        det = np.where(np.abs(det) > 0, det, 1.0)
+        u, v = clamp(u + (c * ru - b * rv) / det, v + (a * rv - b * ru) / det)
+    x = sheet(shell, u, v, tt, bounds)
+    return np.linalg.norm(p - x, axis=-1)
+
+
 def kinked(normals: np.ndarray, axis: int, cos_limit: float) -> bool:
     """True where one step between unit normals along ``axis`` turns past the limit and far
     more than its neighbours do: a fold (a polyline corner), not the steady turning of a

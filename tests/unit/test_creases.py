@@ -120,3 +120,33 @@ def test_concave_folds_closer_than_the_offset_are_refused(tmp_path):
     with pytest.raises(DesignError) as exc:
         Model(_design(tmp_path, text))
     assert exc.value.key == "unit.thickness" and "fold" in str(exc.value)
+
+
+def test_facets_beside_folds_are_refined_to_the_chord_tolerance():
+    """The grid measures (and refines) the lattice the units get: crease lines in, mitred, each
+    sample against its own strip's sheet, as the check does. tests/designs/pinched-mesh-two-
+    curves-02 (twisted bilinear strips between six folds, 1 x 1 grid) kept one lattice segment
+    in v (two segments) because the grid measured facets straddling the folds, called the whole cell a
+    crease and withdrew its refinement: the check then warned front 0.137 / back 0.128 mm
+    against the 0.1 mm chord tolerance."""
+    from pathlib import Path
+
+    from brickwork.grid import facet_standoff
+    from brickwork.model import Model
+    from brickwork.verify.deviation import SLACK, check_deviation
+    from brickwork.verify.solids import LoadedUnit
+
+    path = Path(__file__).resolve().parents[1] / "designs" / "pinched-mesh-two-curves-02.toml"
+    model = Model(load_design(path))
+    g = model.grid
+    chord = model.design.unit.chord_tolerance
+    assert np.isin(model.shell.creases[0], g.lattice_u).all()
+    eu, ev, ed = facet_standoff(model.surface, model.sign, model.thickness, g.lattice_u, g.lattice_v,
+                                0.0, model.shell)
+    assert max(eu.max(), ev.max(), ed.max()) <= chord
+    V, F = model.cell_mesh(0, 0)
+    fig, failures = check_deviation({"A1": LoadedUnit(id="A1", row=0, column=0, info={}, V=V, F=F)}, model, 1.0)
+    assert failures == []
+    assert fig["worst_deviation"] <= SLACK * chord, fig
+    # the grid's figure is the check's (same samples, both projected on their strips' sheets)
+    assert max(eu.max(), ev.max(), ed.max()) == pytest.approx(fig["worst_deviation"], abs=1e-3 * chord)

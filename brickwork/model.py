@@ -54,7 +54,7 @@ class Model:
     # A point's value does not depend on the batch it is evaluated in (every evaluation is
     # per point), so neighbours share their interface points exactly.
 
-    _BLOCK_POINTS = 1 << 16
+    _BLOCK_POINTS = 1 << 14      # points per block of whole-grid figures (their temporaries: a few MiB)
 
     def _lattice(self, i0: int, i1: int, j0: int, j1: int):
         """(inner, outer) lattice points of lattice lines i0..i1 x j0..j1 (inclusive)."""

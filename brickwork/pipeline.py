@@ -32,12 +32,31 @@ from .typology import TYPOLOGIES, typology, unit_id
 TILE, TILE_LARGE, LARGE_GRID = 4, 8, 1024
 
 
+def _tile_size(rows: int, columns: int) -> int:
+    return TILE_LARGE if rows * columns >= LARGE_GRID else TILE
+
+
 def _tiles(rows: int, columns: int):
     """Cells in square tiles (row-major inside each tile), tiles in row-major order."""
-    n = TILE_LARGE if rows * columns >= LARGE_GRID else TILE
+    n = _tile_size(rows, columns)
     for r0 in range(0, rows, n):
         for c0 in range(0, columns, n):
             yield [(r, c) for r in range(r0, min(r0 + n, rows)) for c in range(c0, min(c0 + n, columns))]
+
+
+class _Batches:
+    """The tasks of a build, ``(units_dir, tile)`` in order, made as they are taken (a list of
+    every tile holds every cell: memory that grows with the grid); iterable more than once."""
+
+    def __init__(self, units_dir: str, rows: int, columns: int):
+        self.units_dir, self.rows, self.columns = units_dir, rows, columns
+
+    def __iter__(self):
+        return ((self.units_dir, tile) for tile in _tiles(self.rows, self.columns))
+
+    def __len__(self) -> int:
+        n = _tile_size(self.rows, self.columns)
+        return -(-self.rows // n) * -(-self.columns // n)
 
 
 @dataclass(frozen=True)
@@ -212,19 +231,26 @@ def _check_creases(model, degrees: float = 0.5):
         tangent /= np.maximum(np.linalg.norm(tangent, axis=-1, keepdims=True), 1e-300)
         return kinked(tangent, 0, cos_limit)
 
-    joints = [("grid.columns", True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1]),
-               f"between columns {k or g.columns} and {k + 1} of row {r + 1}")
-              for r in range(g.rows) for k in list(range(1, g.columns)) + ([0] if g.closed_u else [])]
-    joints += [("grid.rows", False, float(g.v[k]), float(g.u[c]), float(g.u[c + 1]),
-                f"between rows {k} and {k + 1} of column {c + 1}")
-               for k in range(1, g.rows) for c in range(g.columns)]
-    if seam_only:
-        joints = [j for j in joints if j[1] and j[2] in (0.0, 1.0)]
-    for key, joint_u, centre, lo, hi, where in joints:
+    def joints():
+        """(key, joint_u, centre, lo, hi, where) of every joint, one at a time (a list of them
+        all, with their messages, was 25 MiB at 50,000 units)."""
+        seam = [0] if g.closed_u else []
+        for r in range(g.rows):
+            for k in (seam if seam_only else list(range(1, g.columns)) + seam):
+                yield ("grid.columns", True, float(g.u[k]), float(g.v[r]), float(g.v[r + 1]),
+                       lambda k=k, r=r: f"between columns {k or g.columns} and {k + 1} of row {r + 1}")
+        if seam_only:
+            return
+        for k in range(1, g.rows):
+            for c in range(g.columns):
+                yield ("grid.rows", False, float(g.v[k]), float(g.u[c]), float(g.u[c + 1]),
+                       lambda k=k, c=c: f"between rows {k} and {k + 1} of column {c + 1}")
+
+    for key, joint_u, centre, lo, hi, where in joints():
         if folds(joint_u, centre, lo, hi):
             raise DesignError(
                 key,
-                f"the surface folds or bends sharply (a crease, or a polyline corner) where the tab {where} would lie; "
+                f"the surface folds or bends sharply (a crease, or a polyline corner) where the tab {where()} would lie; "
                 "tabs cannot cross a corner: choose a grid whose tabs stay clear of the corners, or a "
                 "smooth curve or surface (degree 3)",
             )
@@ -455,7 +481,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
                      f"{design.units!r}")
     notes += model.__dict__.get("_notes", [])
     g = model.grid
-    cells = [(r, c) for r in range(g.rows) for c in range(g.columns)]
+    units = g.rows * g.columns
     # --- Dask cluster (issue 5): connected before anything is written ---
     session = None
     if scheduler is not None:
@@ -463,7 +489,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
 
         session = DaskSession(scheduler, workers)
     try:
-        _refuse_too_long(len(cells), session.threads if session else workers, verify, max_seconds)
+        _refuse_too_long(units, session.threads if session else workers, verify, max_seconds)
         tmp = _prepare(Path(out_dir))
     except BaseException:
         if session is not None:
@@ -471,7 +497,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         raise
     # --- end Dask cluster ---
     try:
-        batches = [(str(tmp / "units"), tile) for tile in _tiles(g.rows, g.columns)]
+        batches = _Batches(str(tmp / "units"), g.rows, g.columns)
         workers = workers or os.cpu_count() or 1
         local_workers = workers     # the check and the deliverables' work (issue 3), not capped by tiles
         workers = max(1, min(workers, len(batches)))
@@ -480,7 +506,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=len(cells), unit="unit", desc="building", leave=False)
+            bar = tqdm(total=units, unit="unit", desc="building", leave=False)
         acc = _Totals(model, design)
         lines = tmp / ".units.jsonl"   # manifest entries, streamed to disk in placement order
         try:
@@ -505,7 +531,7 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
                         acc.written += 1
                     if bar is not None:
                         bar.update(len(res))
-            if pending or acc.written != len(cells):
+            if pending or acc.written != units:
                 raise RuntimeError("internal error: units missing from the build")
         finally:
             results.close()             # stops the workers (issue 4)

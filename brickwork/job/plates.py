@@ -7,7 +7,8 @@ unit fits the printer's bed (a unit that does not stops the build with a
 DesignError naming it and the smallest grid that would fit), packs the units
 onto plates (:mod:`brickwork.job.packing`: 2D on the bed for FDM, resin and
 concrete, 3D in the build volume for powder), writes
-``plates/plate-01.3mf``, ... (reading each STL a second time, one at a time)
+``plates/plate-01.3mf``, ... (reading each STL a second time, one at a time,
+unless :func:`brickwork.export.folder.keeping_unit_meshes` keeps the first read)
 and records everything in ``manifest.json``:
 
 * per unit, ``"print"``: ``plate`` (1-based), ``plate_file``, ``transform``

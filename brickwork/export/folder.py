@@ -50,7 +50,7 @@ def iter_unit_meshes(out, units):
 # meshes kept by `keeping_unit_meshes`: {path: (V, F)}, and the bytes left to keep more
 _KEPT: dict | None = None
 _ROOM = [0]
-KEEP_BYTES = 64 << 20      # about 3000 units of a few hundred vertices
+KEEP_BYTES = 32 << 20      # about 1500 units of a few hundred vertices (more are read again)
 
 
 @contextmanager

@@ -64,6 +64,8 @@ def write_3dm(out, model=None, design=None, workers: int = 1) -> Path:
     the same bytes as one archive of everything, since openNURBS writes every
     object record on its own, from that object alone. Returns the path written.
     """
+    import rhino3dm  # noqa: F401  (here, so that forked workers inherit the module)
+
     from brickwork.job.pool import fork_map
 
     out = Path(out)

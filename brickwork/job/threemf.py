@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import zipfile
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -41,6 +40,18 @@ RELS = (
     "</Relationships>\n"
 )
 _ZIP64_ABOVE = 1 << 30  # estimated model size (bytes) from which the member is written as zip64
+
+
+def quoteattr(text: str) -> str:
+    """``xml.sax.saxutils.quoteattr(text)``, the same characters escaped the same way (that module
+    imports urllib, ssl and http.client, tens of milliseconds of every build, for this alone)."""
+    for c, entity in (("&", "&amp;"), (">", "&gt;"), ("<", "&lt;"), ("\n", "&#10;"), ("\r", "&#13;"), ("\t", "&#9;")):
+        text = text.replace(c, entity)
+    if '"' not in text:
+        return f'"{text}"'
+    if "'" not in text:
+        return f"'{text}'"
+    return '"%s"' % text.replace('"', "&quot;")
 
 
 def _info(name: str) -> zipfile.ZipInfo:

@@ -78,6 +78,10 @@ def swept_volume_in(xm, w, ym, floor: float = 0.0) -> float:
     An intersection thinner on average than ``floor`` mm (2 x volume / area) is contact, not
     penetration: faces that X shares with Y coincide only up to the files' float32 rounding,
     and a face nearly parallel to the path sweeps such hair crossings over its whole length.
+
+    A prism that lies clear of Y (:func:`prisms_clear`: apart from each of Y's triangles and
+    outside it) enters none of it, so its boolean (which would be empty) is not run; the
+    others are tested and summed in their order, as if all were.
     """
     from manifold3d import Manifold
 
@@ -98,12 +102,100 @@ def swept_volume_in(xm, w, ym, floor: float = 0.0) -> float:
     if not lead.any():
         return total
     ylo, yhi = (np.asarray(b, dtype=np.float64) for b in np.split(np.asarray(ym.bounding_box()), 2))
-    for tri in T[lead]:
-        pts = np.concatenate([tri, tri + w])
-        if np.any(pts.max(0) < ylo) or np.any(pts.min(0) > yhi):
-            continue
-        total += entered(Manifold.hull_points(pts) ^ ym)
+    T = T[lead]
+    P = np.concatenate([T, T + w], axis=1)                    # (k, 6, 3): each prism's corners
+    plo, phi = P.min(1), P.max(1)
+    idx = np.flatnonzero(~(np.any(phi < ylo, axis=1) | np.any(plo > yhi, axis=1)))
+    if not len(idx):
+        return total
+    for k in idx[~prisms_clear(P[idx], w, ym, (plo[idx], phi[idx]))]:
+        total += entered(Manifold.hull_points(P[k]) ^ ym)
     return total
+
+
+CLEAR_EPS = 1e-9      # x the largest |coordinate|: a gap that no rounding of a boolean closes
+
+
+def prisms_clear(P: np.ndarray, w: np.ndarray, ym, boxes=None) -> np.ndarray:
+    """Which of the prisms ``P`` (k, 6, 3: a triangle's corners, then the same moved by ``w``)
+    certainly do not meet the solid ``ym``: (k,) bool.
+
+    A prism is clear when a plane separates it from each of ym's triangles with a gap of
+    more than ``CLEAR_EPS`` x the largest coordinate (the triangles' boxes, or the separating
+    axis test of two convex sets: the faces' normals of both and the cross products of their
+    edges), so that it meets no face of ym, and one of its corners is outside ym (winding
+    number about 0: :func:`winding_numbers`), so that it is not inside it either. Any
+    direction that shows a gap proves it, so rounding in the axes costs nothing; the gap
+    is measured on the corners themselves. A prism not proved clear is left to the boolean.
+    ``boxes``: the prisms' boxes (lo, hi), each (k, 3), when known.
+    """
+    mesh = ym.to_mesh64()
+    YV = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+    YT = YV[np.asarray(mesh.tri_verts, dtype=np.int64)]
+    clear = np.ones(len(P), dtype=bool)
+    if not len(YT):
+        return clear
+    eps = CLEAR_EPS * max(float(np.abs(P).max()), float(np.abs(YV).max()))
+    plo, phi = (P.min(1), P.max(1)) if boxes is None else boxes
+    tlo = np.minimum(np.minimum(YT[:, 0], YT[:, 1]), YT[:, 2])
+    thi = np.maximum(np.maximum(YT[:, 0], YT[:, 1]), YT[:, 2])
+    meets = np.ones((len(P), len(YT)), dtype=bool)
+    for d in range(3):
+        meets &= (plo[:, None, d] <= thi[None, :, d] + eps) & (phi[:, None, d] + eps >= tlo[None, :, d])
+    i, j = np.nonzero(meets)
+    if len(i):
+        touch = ~_separated(P[i], YT[j], w, eps)
+        clear[i[touch]] = False
+    # clear of every face, so wholly outside ym or wholly inside: outside when a corner lies
+    # outside ym's box, else by the winding number of a corner
+    ylo, yhi = tlo.min(0), thi.max(0)
+    out = np.any((P < ylo - eps) | (P > yhi + eps), axis=(1, 2))
+    k = np.flatnonzero(clear & ~out)
+    if len(k):
+        clear[k] = np.abs(winding_numbers(P[k, 0], YT)) < 0.25
+    return clear
+
+
+def _cross(u, v):
+    """Cross products of vectors stored along axis 0 (3, ...)."""
+    return np.stack([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+
+
+# the 17 axes of the separating axis test of a prism and a triangle, as cross products of the
+# edge vectors [prism edges ab, bc, ca, the path w, triangle edges pq, qr, rp]: the prism's cap
+# and three sides, the triangle's plane, and every prism edge against every triangle edge
+_AXIS_U = [0, 0, 1, 2, 4, 0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3]
+_AXIS_V = [2, 3, 3, 3, 6, 4, 5, 6, 4, 5, 6, 4, 5, 6, 4, 5, 6]
+
+
+def _separated(P: np.ndarray, T: np.ndarray, w: np.ndarray, eps: float) -> np.ndarray:
+    """Pair by pair, whether prism ``P[c]`` (6, 3) and triangle ``T[c]`` (3, 3) are more than
+    ``eps`` apart along one of the 17 axes of the separating axis test."""
+    n = len(P)
+    Q = np.ascontiguousarray(np.concatenate([P, T], axis=1).transpose(2, 1, 0))    # (3, 9, n) corners
+    ww = np.broadcast_to(np.asarray(w, dtype=np.float64).T.reshape(3, 1, -1), (3, 1, n))
+    E = np.concatenate([Q[:, [1, 2, 0]] - Q[:, [0, 1, 2]], ww, Q[:, [7, 8, 6]] - Q[:, [6, 7, 8]]], axis=1)  # (3, 7, n)
+    A = _cross(E[:, _AXIS_U], E[:, _AXIS_V])                                        # (3, 17, n)
+    proj = A[0][None] * Q[0][:, None] + A[1][None] * Q[1][:, None] + A[2][None] * Q[2][:, None]  # (9, 17, n)
+    gap = np.maximum(proj[6:].min(0) - proj[:6].max(0), proj[:6].min(0) - proj[6:].max(0))    # (17, n)
+    return np.any(gap > eps * np.sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2]), axis=0)
+
+
+def winding_numbers(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Winding numbers (n,) of the closed outward mesh ``tris`` (m, 3, 3) about ``points`` (n, 3):
+    the solid angles of its triangles seen from each point over 4 pi (Van Oosterom and
+    Strackee): about 1 inside, 0 outside."""
+    R = np.ascontiguousarray(tris.transpose(1, 2, 0))[:, :, None, :] - points.T[None, :, :, None]  # (3, 3, n, m)
+    a, b, c = R
+    la, lb, lc = (np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) for x in (a, b, c))
+    bc = _cross(b, c)
+    num = a[0] * bc[0] + a[1] * bc[1] + a[2] * bc[2]
+
+    def dot(x, y):
+        return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+
+    den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la
+    return np.arctan2(num, den).sum(1) / (2.0 * np.pi)
 
 
 def _trim(m, box, region, margin):

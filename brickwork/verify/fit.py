@@ -56,6 +56,7 @@ ENTRY_COS = 1e-3          # w . n above this: the insertion path opens that side
 SEARCH_FACTOR = 3.0       # x the expected clearance
 LOW, HIGH = 0.97, 1.03
 _CHUNK = 2_000_000        # point-triangle pairs evaluated at once
+_FLAT = 200_000           # pairs of a flat evaluation (:func:`_block_minima`) at once
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -236,6 +237,23 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
 
     Returns ``{side: (clearance mm or None when no wall within search, entry bool)}`` for
     the sides that have triangles.
+
+    Per side, only the pairs that can give its figure are measured (:func:`_side_pairs`);
+    :func:`check_fit` measures the pairs of all its tabs in one flat evaluation.
+    """
+    sides = _side_pairs(tab_V, tab_F, rec_V, rec_F, frames, sweep, search)
+    return _side_result(sides, _pair_minima([s[2] for s in sides], search), search)
+
+
+def _side_pairs(tab_V, tab_F, rec_V, rec_F, frames, sweep, search) -> list:
+    """The sides of one tab that have triangles: ``[(side, entry, pairs)]``, ``pairs`` the
+    blocks of :func:`_pair_minima` whose least distance is the side's clearance.
+
+    A side's clearance is the least distance over its vertices against the walls' triangles,
+    the walls' vertices against its triangles, and its edges against the walls' edges, where
+    the walls are the receiver's triangles facing the side. A wall whose box, grown by
+    ``search``, misses the side's box lies beyond ``search`` of it (it would read as open
+    anyway) and takes no part.
     """
     tab_F = np.asarray(tab_F, dtype=np.int64)
     tri = tab_V[tab_F]
@@ -244,13 +262,14 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
     keep = area2 > 0
     tab_F, tri, n = tab_F[keep], tri[keep], n[keep] / area2[keep, None]
     if len(tri) == 0:
-        return {}
+        return []
     label = classify_sides(n, *_frames_at(tri.mean(axis=1), frames))
 
     rec_F = np.asarray(rec_F, dtype=np.int64)
     rtri = rec_V[rec_F]
-    near = np.all(rtri.max(1) >= tab_V.min(0) - search, axis=1) & np.all(rtri.min(1) <= tab_V.max(0) + search, axis=1)
-    rec_F, rtri = rec_F[near], rtri[near]
+    rlo, rhi = _tri_box(rtri)
+    near = np.all(rhi >= tab_V.min(0) - search, axis=1) & np.all(rlo <= tab_V.max(0) + search, axis=1)
+    rec_F, rtri, rlo, rhi = rec_F[near], rtri[near], rlo[near], rhi[near]
     rn = _unit(np.cross(rtri[:, 1] - rtri[:, 0], rtri[:, 2] - rtri[:, 0]))
 
     # side membership (5 columns) of the tab's triangles, and the receiver's triangles facing each side
@@ -258,74 +277,111 @@ def side_clearances(tab_V, tab_F, rec_V, rec_F, frames, sweep, search):
     normals = np.stack([_unit(n[mine[:, s]].sum(0)) if mine[:, s].any() else np.zeros(3)
                         for s in range(len(SIDES))])                                 # (5, 3)
     facing = (rn @ normals.T) < -FACING_COS                                           # (r, 5)
-    # one distance matrix per pair kind, for all sides at once, then a masked minimum per side
-    tv, tv_in = _members(tab_F, mine, len(tab_V))
-    rv, rv_in = _members(rec_F, facing, len(rec_V))
-    te, te_in = _edge_members(tab_F, mine, len(tab_V))
-    re, re_in = _edge_members(rec_F, facing, len(rec_V))
-    d_vt = _distances(tab_V[tv], rtri)                        # tab vertices -> receiver triangles
-    d_tv = _distances(rec_V[rv], tri)                         # receiver vertices -> tab triangles
-    d_ee = _edge_distances(tab_V[te], rec_V[re])              # tab edges <-> receiver edges
-
-    out = {}
-    for s, name in enumerate(SIDES):
-        if not mine[:, s].any():
+    tlo, thi = _tri_box(tri)
+    grow = search * (1.0 + 1e-9)            # a wall pruned here lies beyond search, rounding included
+    te, te_of = _edges(tab_F, len(tab_V))
+    re, re_of = _edges(rec_F, len(rec_V))
+    out = []
+    for s in range(len(SIDES)):
+        on = mine[:, s]
+        if not on.any():
             continue
-        d = min(_masked_min(d_vt, tv_in[:, s], facing[:, s]), _masked_min(d_tv, rv_in[:, s], mine[:, s]),
-                _masked_min(d_ee, te_in[:, s], re_in[:, s]))
+        lo, hi = tlo[on].min(0) - grow, thi[on].max(0) + grow
+        walls = facing[:, s] & np.all(rhi >= lo, axis=1) & np.all(rlo <= hi, axis=1)
+        pairs = (("vt", tab_V[np.unique(tab_F[on])], rtri[walls]),                  # tab vertices, wall triangles
+                 ("vt", rec_V[np.unique(rec_F[walls])], tri[on]),                   # wall vertices, tab triangles
+                 ("ee", tab_V[te[np.unique(te_of[on])]], rec_V[re[np.unique(re_of[walls])]]))   # edges
         entry = bool(sweep is not None and float(np.dot(sweep, normals[s])) > ENTRY_COS)
-        out[name] = (d if d <= search else None, entry)
+        out.append((SIDES[s], entry, pairs))
     return out
 
 
-def _members(F, tri_in, n_vertices):
-    """Vertices used by F and which of the columns of ``tri_in`` (a triangle of theirs is in) they are in."""
-    idx, inv = np.unique(F.ravel(), return_inverse=True)
-    member = np.zeros((len(idx), tri_in.shape[1]), dtype=bool)
-    np.logical_or.at(member, inv, np.repeat(tri_in, 3, axis=0))
-    return idx, member
+def _tri_box(T):
+    """Corners (lo, hi), each (m, 3), of the boxes of triangles T (m, 3, 3)."""
+    return (np.minimum(np.minimum(T[:, 0], T[:, 1]), T[:, 2]),
+            np.maximum(np.maximum(T[:, 0], T[:, 1]), T[:, 2]))
 
 
-def _edge_members(F, tri_in, n_vertices):
-    """Edges (k, 2) vertex indices of F, each once, and their column membership (any adjacent triangle)."""
+def _side_result(sides, minima, search) -> dict:
+    """``{side: (clearance or None, entry)}`` from :func:`_side_pairs` and the least distance of
+    each side's pairs."""
+    return {name: (d if d <= search else None, entry) for (name, entry, _), d in zip(sides, minima)}
+
+
+def _edges(F, n_vertices):
+    """Edges of F, each once, as sorted vertex pairs (k, 2), and each triangle's three edges (m, 3)
+    as indices into them."""
     e = np.sort(np.stack([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]], axis=1).reshape(-1, 2), axis=1)
-    key, inv = np.unique(e[:, 0] * np.int64(max(n_vertices, 1)) + e[:, 1], return_inverse=True)
-    member = np.zeros((len(key), tri_in.shape[1]), dtype=bool)
-    np.logical_or.at(member, inv, np.repeat(tri_in, 3, axis=0))
     n = np.int64(max(n_vertices, 1))
-    return np.stack([key // n, key % n], axis=1), member
+    key, inv = np.unique(e[:, 0] * n + e[:, 1], return_inverse=True)
+    return np.stack([key // n, key % n], axis=1), inv.reshape(-1, 3)
 
 
-def _distances(points, tris):
-    """(n, m) distances from points (n, 3) to triangles (m, 3, 3)."""
-    if len(points) == 0 or len(tris) == 0:
-        return np.full((len(points), len(tris)), np.inf)
-    out = np.empty((len(points), len(tris)))
-    step = max(1, _CHUNK // len(tris))
-    a, b, c = tris[None, :, 0], tris[None, :, 1], tris[None, :, 2]
-    for i in range(0, len(points), step):
-        p = points[i:i + step, None, :]
-        q = closest_points(p, a, b, c)
-        out[i:i + step] = np.sqrt(np.einsum("...i,...i->...", q - p, q - p))
-    return out
+def _point_triangle(points, tris):
+    """Distances (n,) from points (n, 3) to triangles (n, 3, 3), pair by pair."""
+    q = closest_points(points, tris[:, 0], tris[:, 1], tris[:, 2])
+    return np.sqrt(np.einsum("...i,...i->...", q - points, q - points))
 
 
-def _edge_distances(e1, e2):
-    """(n, m) distances between the segments e1 (n, 2, 3) and e2 (m, 2, 3)."""
-    if len(e1) == 0 or len(e2) == 0:
-        return np.full((len(e1), len(e2)), np.inf)
-    out = np.empty((len(e1), len(e2)))
-    step = max(1, _CHUNK // len(e2))
-    for i in range(0, len(e1), step):
-        out[i:i + step] = segment_distances(e1[i:i + step, None, 0], e1[i:i + step, None, 1],
-                                            e2[None, :, 0], e2[None, :, 1])
-    return out
+def _segment_segment(e1, e2):
+    """Distances (n,) between segments e1 (n, 2, 3) and e2 (n, 2, 3), pair by pair."""
+    return segment_distances(e1[:, 0], e1[:, 1], e2[:, 0], e2[:, 1])
 
 
-def _masked_min(d, rows, cols) -> float:
-    if not rows.any() or not cols.any():
-        return float("inf")
-    return float(d[np.ix_(rows, cols)].min())
+_PAIR_KINDS = {"vt": _point_triangle, "ee": _segment_segment}
+
+
+def _pair_minima(groups, search: float = float("inf")) -> list[float]:
+    """Per group of blocks ``[(kind, A (k, ...), B (m, ...)), ...]``: the least distance over every
+    (row of A, row of B) pair of its blocks ("vt": points A to triangles B, "ee": segments A to
+    segments B); inf when it has none, and any value above ``search`` when the least is.
+
+    All groups' pairs are evaluated flat, ``_FLAT`` at a time, in two passes. The first bounds
+    each group's least distance from above (a pair's distance is at most that between their
+    first vertices); the second measures exactly only the pairs whose boxes come that close
+    (or within ``search``): the others are farther than the least, by more than rounding,
+    so the least is the one over all pairs.
+    """
+    kinds = []
+    for kind, dist in _PAIR_KINDS.items():
+        blocks = [(g, a, b) for g, group in enumerate(groups) for k, a, b in group if k == kind and len(a) and len(b)]
+        if not blocks:
+            continue
+        A = np.concatenate([a for _, a, _ in blocks])
+        B = np.concatenate([b for _, _, b in blocks])
+        ka = np.array([len(a) for _, a, _ in blocks])
+        mb = np.array([len(b) for _, _, b in blocks])
+        size = ka * mb
+        kinds.append((dist, A, B, np.array([g for g, _, _ in blocks]), np.cumsum(ka) - ka, np.cumsum(mb) - mb,
+                      mb, np.cumsum(size) - size, int(size.sum())))
+
+    def chunks(owner, a0, b0, mb, p0, total):
+        for c0 in range(0, total, _FLAT):
+            pair = np.arange(c0, min(c0 + _FLAT, total))
+            blk = np.searchsorted(p0, pair, side="right") - 1
+            local = pair - p0[blk]
+            yield owner[blk], a0[blk] + local // mb[blk], b0[blk] + local % mb[blk]
+
+    def box(X):
+        X = X.reshape(len(X), -1, 3)
+        return X.min(1), X.max(1), X[:, 0]
+
+    bound = np.full(len(groups), np.inf)
+    boxes = []
+    for dist, A, B, *index in kinds:
+        (alo, ahi, a_first), (blo, bhi, b_first) = box(A), box(B)
+        boxes.append((alo, ahi, blo, bhi))
+        for g, i, j in chunks(*index):
+            np.minimum.at(bound, g, np.sqrt(((a_first[i] - b_first[j]) ** 2).sum(1)))
+    reach = np.minimum(bound, search) * (1.0 + 1e-6)
+    out = np.full(len(groups), np.inf)
+    for (dist, A, B, *index), (alo, ahi, blo, bhi) in zip(kinds, boxes):
+        for g, i, j in chunks(*index):
+            gap = np.maximum(np.maximum(blo[j] - ahi[i], alo[i] - bhi[j]), 0.0)
+            keep = np.flatnonzero(np.sqrt((gap * gap).sum(1)) <= reach[g])
+            if len(keep):
+                np.minimum.at(out, g[keep], dist(A[i[keep]], B[j[keep]]))
+    return out.tolist()
 
 
 def sweep_direction(a_info: dict, b_info: dict):
@@ -360,8 +416,42 @@ def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool 
     failing_joints, and ``joints``: {"A->B": {"clearance": {side: mm or None},
     "entry": [sides], "ok": bool}}.
     """
+    return _fit_figures(_measure(units, parts, frames_of, expected_mm, progress), expected_mm)
+
+
+def check_fit_each(units, parts: dict, frames_of, expected_mm: float) -> list:
+    """``[(joint name, figures, failures)]``, in name order: for each joint of ``parts`` what
+    ``check_fit(units, {name: parts[name]}, ...)`` returns, all joints measured at once
+    (:mod:`brickwork.verify.tasks` joins them with ``merge_fit``)."""
+    return [(m[0], *_fit_figures([m], expected_mm)) for m in _measure(units, parts, frames_of, expected_mm)]
+
+
+def _measure(units, parts: dict, frames_of, expected_mm: float, progress: bool = False) -> list:
+    """``[(name, joint side, B id, {side: (clearance, entry)} or None without frames)]`` in name
+    order: every tab's sides and the pairs that measure them, then all pairs at once."""
     from tqdm import tqdm
 
+    search = SEARCH_FACTOR * expected_mm
+    joints = []
+    for name, (a_id, b_id, side, part) in tqdm(sorted(parts.items()), desc="measuring fit", unit="joint",
+                                               disable=not progress):
+        a, b = units[a_id], units[b_id]
+        frames = frames_of(b.row, b.column, side)
+        if frames is None:
+            joints.append((name, side, b_id, None))
+            continue
+        mesh = part.to_mesh64()
+        tv = np.asarray(mesh.vert_properties[:, :3], dtype=np.float64)
+        tf = np.asarray(mesh.tri_verts, dtype=np.int64)
+        joints.append((name, side, b_id, _side_pairs(tv, tf, b.V, b.F, frames, sweep_direction(a.info, b.info),
+                                                     search)))
+    minima = iter(_pair_minima([p for *_, found in joints if found is not None for _, _, p in found], search))
+    return [(name, side, b_id, None if found is None else _side_result(found, [next(minima) for _ in found], search))
+            for name, side, b_id, found in joints]
+
+
+def _fit_figures(measured: list, expected_mm: float):
+    """check_fit's ``(figures, failures)`` of joints measured by :func:`_measure`."""
     search = SEARCH_FACTOR * expected_mm
     lo_ok, hi_ok = LOW * expected_mm, HIGH * expected_mm
     failures: list[str] = []
@@ -369,19 +459,11 @@ def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool 
     table: dict = {}
     lo = hi = None
     sides = entries = 0
-    for name, (a_id, b_id, side, part) in tqdm(sorted(parts.items()), desc="measuring fit", unit="joint",
-                                               disable=not progress):
-        a, b = units[a_id], units[b_id]
-        frames = frames_of(b.row, b.column, side)
-        if frames is None:
+    for name, side, b_id, got in measured:
+        if got is None:
             failures.append(f"fit: {name}: not measured, no nominal interface for {b_id}")
             failing.append(name)
             continue
-        mesh = part.to_mesh64()
-        tv = np.asarray(mesh.vert_properties[:, :3], dtype=np.float64)
-        tf = np.asarray(mesh.tri_verts, dtype=np.int64)
-        sweep = sweep_direction(a.info, b.info)
-        got = side_clearances(tv, tf, b.V, b.F, frames, sweep, search)
         ok = True
         problems = []
         for s in SIDES:
@@ -430,5 +512,5 @@ def check_fit(units, parts: dict, frames_of, expected_mm: float, progress: bool 
     return figures, failures
 
 
-__all__ = ["SIDES", "check_fit", "classify_sides", "closest_points", "interface_frames", "min_distance", "min_edge_distance",
+__all__ = ["SIDES", "check_fit", "check_fit_each", "classify_sides", "closest_points", "interface_frames", "min_distance", "min_edge_distance",
            "segment_distances", "side_clearances", "sweep_direction"]

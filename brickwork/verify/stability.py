@@ -27,8 +27,10 @@ CONTACT_GAP = 0.1     # x the connector tolerance
 BELOW = ((-1, -1), (-1, 0), (-1, 1))
 
 
-def _in_box(tri, lo, hi):
-    return np.all(tri.min(1) >= lo, axis=1) & np.all(tri.max(1) <= hi, axis=1)
+def _in_box(V, F, lo, hi):
+    """Which triangles of (V, F) lie inside the box [lo, hi]: those whose three vertices do."""
+    inside = np.all((V >= lo) & (V <= hi), axis=1)
+    return inside[F[:, 0]] & inside[F[:, 1]] & inside[F[:, 2]]
 
 
 def contact_area(xV, xF, yV, yF, gap: float) -> float:
@@ -37,7 +39,8 @@ def contact_area(xV, xF, yV, yF, gap: float) -> float:
     A triangle of x counts (all of its area) when its centroid lies within ``gap``
     of a triangle of y whose outward normal is opposite to its own (within 25 degrees).
     Only triangles inside the overlap of the two bounding boxes (grown by ``gap``)
-    take part.
+    take part. The distance is measured only where it can decide: for a centroid and a
+    facing triangle whose box (grown by ``gap``) holds the centroid.
     """
     from brickwork.verify.fit import closest_points
 
@@ -45,8 +48,7 @@ def contact_area(xV, xF, yV, yF, gap: float) -> float:
     hi = np.minimum(xV.max(0), yV.max(0)) + gap
     if np.any(hi < lo):
         return 0.0
-    xt, yt = xV[xF], yV[yF]
-    xt, yt = xt[_in_box(xt, lo, hi)], yt[_in_box(yt, lo, hi)]
+    xt, yt = xV[xF[_in_box(xV, xF, lo, hi)]], yV[yF[_in_box(yV, yF, lo, hi)]]
     if not len(xt) or not len(yt):
         return 0.0
     xn = np.cross(xt[:, 1] - xt[:, 0], xt[:, 2] - xt[:, 0])
@@ -55,14 +57,22 @@ def contact_area(xV, xF, yV, yF, gap: float) -> float:
     yn = np.cross(yt[:, 1] - yt[:, 0], yt[:, 2] - yt[:, 0])
     yn /= np.maximum(np.linalg.norm(yn, axis=1), 1e-300)[:, None]
     cen = xt.mean(1)
+    grow = gap * (1.0 + 1e-9)          # a centroid outside the grown box is farther than gap, rounding included
+    ylo, yhi = yt.min(1) - grow, yt.max(1) + grow
     touching = np.zeros(len(xt), dtype=bool)
     step = max(1, 2_000_000 // len(yt))
     for i in range(0, len(xt), step):
-        p = cen[i:i + step, None, :]
-        q = closest_points(p, yt[None, :, 0], yt[None, :, 1], yt[None, :, 2])
+        c = cen[i:i + step]
+        cand = (xn[i:i + step] @ yn.T) < -0.9                     # opposite
+        for d in range(3):
+            cand &= (c[:, None, d] >= ylo[None, :, d]) & (c[:, None, d] <= yhi[None, :, d])
+        r, t = np.nonzero(cand)
+        if not len(r):
+            continue
+        p = c[r]
+        q = closest_points(p, yt[t, 0], yt[t, 1], yt[t, 2])
         near = np.einsum("...i,...i->...", q - p, q - p) <= gap * gap
-        opposite = (xn[i:i + step] @ yn.T) < -0.9
-        touching[i:i + step] = (near & opposite).any(axis=1)
+        touching[i + r[near]] = True
     return float(area[touching].sum())
 
 

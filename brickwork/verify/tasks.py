@@ -82,20 +82,18 @@ def _task(job):
 
 
 def _tabfit(ids):
-    """Per unit of ``ids``: its tabs' (figures, failures); per tab found: (name, fit figures, failures)."""
-    from brickwork.verify.fit import check_fit
+    """Per unit of ``ids``: its tabs' (figures, failures); per tab found: (name, fit figures, failures),
+    the fit of all the run's tabs measured at once."""
+    from brickwork.verify.fit import check_fit_each
     from brickwork.verify.joints import check_tab_clearance
 
     s = _STATE
     units = s["units"]
-    tabs, fits = [], []
+    tabs, parts = [], {}
     for uid in ids:
-        parts: dict = {}
         tabs.append(check_tab_clearance(_Shown({uid: units[uid]}, units), s["receiving_cell"], s["expected"],
                                         parts=parts))
-        for name in sorted(parts):
-            fits.append((name, *check_fit(units, {name: parts[name]}, s["frames"], s["expected"])))
-    return tabs, fits
+    return tabs, check_fit_each(units, parts, s["frames"], s["expected"])
 
 
 # --- merges (the serial loops' accumulation, over parts in order) --------------------------

@@ -96,7 +96,7 @@ def swept_volume_in(xm, w, ym, floor: float = 0.0) -> float:
     if not len(F):
         return total
     T = V[F]
-    n = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    n = _cross((T[:, 1] - T[:, 0]).T, (T[:, 2] - T[:, 0]).T).T      # np.cross's formula, so its bits
     wl = float(np.linalg.norm(w))
     lead = n @ w > 1e-9 * np.linalg.norm(n, axis=1) * wl
     if not lead.any():
@@ -164,21 +164,30 @@ def _cross(u, v):
 # the 17 axes of the separating axis test of a prism and a triangle, as cross products of the
 # edge vectors [prism edges ab, bc, ca, the path w, triangle edges pq, qr, rp]: the prism's cap
 # and three sides, the triangle's plane, and every prism edge against every triangle edge
-_AXIS_U = [0, 0, 1, 2, 4, 0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3]
-_AXIS_V = [2, 3, 3, 3, 6, 4, 5, 6, 4, 5, 6, 4, 5, 6, 4, 5, 6]
+_AXIS_U = np.array([0, 0, 1, 2, 4, 0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3])
+_AXIS_V = np.array([2, 3, 3, 3, 6, 4, 5, 6, 4, 5, 6, 4, 5, 6, 4, 5, 6])
 
 
 def _separated(P: np.ndarray, T: np.ndarray, w: np.ndarray, eps: float) -> np.ndarray:
     """Pair by pair, whether prism ``P[c]`` (6, 3) and triangle ``T[c]`` (3, 3) are more than
-    ``eps`` apart along one of the 17 axes of the separating axis test."""
+    ``eps`` apart along one of the 17 axes of the separating axis test (the 5 faces' normals
+    first, which part nine pairs in ten; the 12 edge axes for the rest)."""
     n = len(P)
     Q = np.ascontiguousarray(np.concatenate([P, T], axis=1).transpose(2, 1, 0))    # (3, 9, n) corners
     ww = np.broadcast_to(np.asarray(w, dtype=np.float64).T.reshape(3, 1, -1), (3, 1, n))
     E = np.concatenate([Q[:, [1, 2, 0]] - Q[:, [0, 1, 2]], ww, Q[:, [7, 8, 6]] - Q[:, [6, 7, 8]]], axis=1)  # (3, 7, n)
-    A = _cross(E[:, _AXIS_U], E[:, _AXIS_V])                                        # (3, 17, n)
-    proj = A[0][None] * Q[0][:, None] + A[1][None] * Q[1][:, None] + A[2][None] * Q[2][:, None]  # (9, 17, n)
-    gap = np.maximum(proj[6:].min(0) - proj[:6].max(0), proj[:6].min(0) - proj[6:].max(0))    # (17, n)
-    return np.any(gap > eps * np.sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2]), axis=0)
+
+    def apart(axes, Q, E):
+        A = _cross(E[:, _AXIS_U[axes]], E[:, _AXIS_V[axes]])                       # (3, k, m)
+        proj = A[0][None] * Q[0][:, None] + A[1][None] * Q[1][:, None] + A[2][None] * Q[2][:, None]   # (9, k, m)
+        gap = np.maximum(proj[6:].min(0) - proj[:6].max(0), proj[:6].min(0) - proj[6:].max(0))   # (k, m)
+        return np.any(gap > eps * np.sqrt(A[0] * A[0] + A[1] * A[1] + A[2] * A[2]), axis=0)
+
+    out = apart(slice(0, 5), Q, E)
+    rest = np.flatnonzero(~out)
+    if len(rest):
+        out[rest] = apart(slice(5, 17), Q[:, :, rest], E[:, :, rest])
+    return out
 
 
 def winding_numbers(points: np.ndarray, tris: np.ndarray) -> np.ndarray:

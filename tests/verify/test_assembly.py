@@ -180,3 +180,33 @@ def test_a_thin_wall_between_two_samples_is_found():
     y2 = _box_unit("A1", 0, 0, [5, 5, 2.3], [6, 6, 2.4], 0, d)
     figures, failures = check_assembly({"B1": x, "A1": y2}, manifest)
     assert figures["units_insertable"] == 2 and not failures
+
+
+def test_a_prism_proved_clear_meets_nothing():
+    """prisms_clear may skip a swept prism's boolean only when the boolean is empty: random
+    prisms (some far, some touching, some crossing, some wholly inside) around a notched block
+    (not convex), each proved clear only if manifold3d finds no intersection; the far ones and
+    the ones inside are told apart (a prism inside meets no face but is not clear)."""
+    from manifold3d import Manifold
+
+    from brickwork.verify.assembly import prisms_clear, winding_numbers
+
+    y = Manifold.cube([10.0, 10.0, 10.0]) - Manifold.cube([4.0, 12.0, 4.0]).translate([3.0, -1.0, 6.0])
+    rng = np.random.default_rng(7)
+    T = rng.uniform(-6.0, 16.0, size=(400, 1, 3)) + rng.normal(scale=1.5, size=(400, 3, 3))
+    w = np.array([0.3, -0.2, 2.5])
+    inside = np.array([[2.0, 2.0, 2.0], [2.5, 2.0, 2.0], [2.0, 2.5, 2.2]])        # wholly in y, path too
+    touching = np.array([[3.0, 2.0, 6.0], [7.0, 2.0, 6.0], [5.0, 8.0, 6.0]])      # on the notch's floor
+    T = np.concatenate([T, inside[None], touching[None]])
+    P = np.concatenate([T, T + w], axis=1)
+    clear = prisms_clear(P, w, y)
+    for k in range(len(P)):
+        meets = not (Manifold.hull_points(P[k]) ^ y).is_empty()
+        assert not (clear[k] and meets), k
+    assert not clear[-2] and not clear[-1]
+    assert clear.sum() > 100                    # the far ones are proved clear
+    # winding numbers of a closed mesh: 1 inside, 0 outside
+    mesh = y.to_mesh64()
+    tris = np.asarray(mesh.vert_properties)[:, :3][np.asarray(mesh.tri_verts, dtype=np.int64)]
+    wn = winding_numbers(np.array([[1.0, 1.0, 1.0], [5.0, 5.0, 8.0], [20.0, 0.0, 0.0]]), tris)
+    assert wn == pytest.approx([1.0, 0.0, 0.0], abs=1e-9)

@@ -224,3 +224,30 @@ def test_build_that_fails_its_check_keeps_the_old_output(tmp_path, capsys, monke
     assert {p.name: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".brickwork-tmp")]
     assert main(args + ["--no-verify"]) == 0           # the same build, unchecked, goes through
+
+
+def test_fit_of_several_tabs_at_once_is_each_tab_on_its_own(make_out, tmp_path):
+    """check_fit_each (the workers' fit of a run of tabs, measured at once) gives for every tab
+    what check_fit of that tab alone gives, and check_fit of all tabs the same table."""
+    from brickwork.export.manifest import read_manifest
+    from brickwork.verify import check as C
+    from brickwork.verify.fit import check_fit, check_fit_each
+    from brickwork.verify.joints import check_tab_clearance
+    from brickwork.verify.solids import check_solids, load_units
+
+    out = make_out(tmp_path / "out", rows=2, columns=3, loose_t=0.05).path
+    manifest = read_manifest(out / "manifest.json")
+    units = load_units(out, manifest["units"], 1.0)
+    check_solids(units, 1.0)
+    cells = C.NominalCells(C._rebuild_model(manifest), 1.0)
+    tol = float(manifest["design"]["connectors"]["tolerance"])
+    parts: dict = {}
+    check_tab_clearance(units, lambda r, c: cells.manifold(r, c, C.CELL_INSET * tol), tol, parts=parts)
+    assert len(parts) >= 4
+    each = check_fit_each(units, parts, cells.frames, tol)
+    assert [name for name, _, _ in each] == sorted(parts)
+    for name, figures, failures in each:
+        assert (figures, failures) == check_fit(units, {name: parts[name]}, cells.frames, tol)
+    whole, _ = check_fit(units, parts, cells.frames, tol)
+    assert whole["joints"] == {k: v for _, f, _ in each for k, v in f["joints"].items()}
+    assert whole["failing_joints"] and whole["joints_measured"] == len(parts)

@@ -95,12 +95,15 @@ def _pin_worker(cpus):
 def _build_batch(task):
     """Worker: build and write a batch of units; returns their manifest entries."""
     from .export.stl import write_stl
-    from .unit.builder import build_unit
+    from .unit.builder import build_unit, unit_joints
+    from .unit.connectors import joints
 
     units_dir, cells = task
     # per-process caches (joints, insertion directions) serve one tile; dropping
     # them keeps a worker's memory flat however many units it builds
     _MODEL.drop_caches()
+    # every joint the tile needs, computed together (brickwork.unit.connectors.joints)
+    joints(_MODEL, list(dict.fromkeys(k for rc in cells for k in unit_joints(_MODEL, *rc))))
     from .export.manifest import dumps_unit
 
     k3 = factor(_MODEL.design.output_units) ** 3

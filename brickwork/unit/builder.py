@@ -17,7 +17,8 @@ from ..lengths import factor
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
 from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, cross, signed_volume
-from .connectors import insertion_direction, joint, notch_lattice, notch_pieces, protrusion, tab_root
+from .connectors import (insertion_direction, joint, joints, notch_lattice, notch_pieces, protrusion,
+                         tab_root)
 from .label import fit_label
 from .void import pocket_lattice, pocket_region
 
@@ -219,6 +220,22 @@ class _Pinched(Exception):
         self.why = why
 
 
+def unit_joints(model, row: int, col: int) -> list:
+    """Keys (side, row, col) of the joints unit (row, col) needs: the tabs it carries (its
+    right and top joints) and the notches it receives (its left and lower neighbours')."""
+    me = (row, col)
+    keys = []
+    for side, nb_side in (("right", "right"), ("top", "above")):
+        nb = model.neighbour(row, col, nb_side)
+        if nb is not None and nb != me:
+            keys.append((side, row, col))
+    for side, nb_side in (("right", "left"), ("top", "below")):
+        nb = model.neighbour(row, col, nb_side)
+        if nb is not None and nb != me:
+            keys.append((side, *nb))
+    return keys
+
+
 def build_unit(model, row: int, col: int) -> UnitResult:
     """Build, check and round the unit at (row, col)."""
     why = ""
@@ -237,6 +254,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     me = (row, col)
     v, f, tags = model.cell_body(row, col)
     body = _manifold(v, f, name, "body", face_ids=True)
+    joints(model, unit_joints(model, row, col))        # its four joints, computed together
 
     adds = [body]
     tabs = []

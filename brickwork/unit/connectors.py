@@ -335,12 +335,71 @@ def _face_candidates(tab: np.ndarray, M: np.ndarray):
 
 def joint(model, side: str, row: int, col: int) -> Joint:
     """The joint on ``side`` ("right" or "top") of unit (row, col); cached per model."""
+    return joints(model, [(side, row, col)])[0]
+
+
+def joints(model, keys) -> list:
+    """The joints ``keys`` = [(side, row, col), ...], computed together; cached per model.
+
+    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations one
+    at a time; the requests of all the joints under way are evaluated in one call per kind
+    (the per-call cost of numpy and scipy, not the arithmetic, is most of a joint's time
+    on a tab's few dozen points). Every evaluation is per point, so a joint is the same
+    bit for bit whichever joints it is computed with.
+    """
     cache = model.__dict__.setdefault("_joints", {})
-    key = (side, row, col)
-    if key in cache:
-        return cache[key]
+    gens, pending = {}, {}
+    for key in keys:
+        if key not in cache and key not in gens:
+            gens[key] = _joint_steps(model, *key)
+            pending[key] = next(gens[key])
+    while pending:
+        for kind in _EVALUATIONS:
+            ask = [(k, req) for k, req in pending.items() if req[0] == kind]
+            if not ask:
+                continue
+            for k, result in zip([k for k, _ in ask], _evaluate(model, kind, [req[1:] for _, req in ask])):
+                try:
+                    pending[k] = gens[k].send(result)
+                except StopIteration as done:
+                    cache[k] = done.value
+                    del pending[k]
+    return [cache[k] for k in keys]
+
+
+_EVALUATIONS = ("frame", "gradient_norms", "points")
+
+
+def _evaluate(model, kind: str, requests: list) -> list:
+    """One evaluation of ``kind`` for several requests of arrays (each request's arrays
+    broadcast together), split back per request: "frame" -> (S, N) at (u, v);
+    "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" -> X(u, v, t)."""
+    shapes, flat = [], []
+    for arrays in requests:
+        arrays = np.broadcast_arrays(*(np.asarray(a, float) for a in arrays))
+        shapes.append(arrays[0].shape)
+        flat.append([a.ravel() for a in arrays])
+    cols = [np.concatenate(c) if len(flat) > 1 else c[0] for c in zip(*flat)]
+    if kind == "frame":
+        s, _, _, n = model.surface.frame(*cols)
+        out = (s, n)
+    elif kind == "gradient_norms":
+        out = model.shell.gradient_norms(*cols)
+    else:
+        out = (model.shell.points(*cols),)
+    results, at = [], 0
+    for shape in shapes:
+        k = int(np.prod(shape, dtype=np.int64))
+        part = tuple(o[at:at + k].reshape(shape + o.shape[1:]) for o in out)
+        results.append(part if kind != "points" else part[0])
+        at += k
+    return results
+
+
+def _joint_steps(model, side: str, row: int, col: int):
+    """Generator building the joint on ``side`` of unit (row, col): yields its surface
+    evaluations as requests (see :func:`joints`), returns the Joint."""
     g = model.grid
-    shell = model.shell
     T = model.thickness
     conn = model.design.connectors
     gap = joint_gap(model)
@@ -364,7 +423,7 @@ def joint(model, side: str, row: int, col: int) -> Joint:
     # evaluation serves the arc length and the sag of the tab's two edges
     a_s = np.linspace(a_lo, a_hi, 65)
     u, v = uv(a_s, np.full_like(a_s, bk))
-    sf, _, _, nf = model.surface.frame(u, v)
+    sf, nf = yield ("frame", u, v)
     sign = model.sign
     mid = sf + (sign * 0.5 * T) * nf
     cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mid, axis=0), axis=1))])
@@ -402,20 +461,20 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 
     def tab_lattice(target):
         na = int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS))
-        tab = sections(na)
+        tab = yield from sections(na)
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
         # a quad shrinks with its length along the edge)
         tw = _twist(tab)
         if tw > _MAX_TWIST * tol and na < MAX_SECTIONS:
-            tab = sections(int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol)))))
+            tab = yield from sections(int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol)))))
         return tab
 
     def sections(na):
         a = np.linspace(a0, a1, na + 1)
         A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
         u, v = uv(A, np.full_like(A, bk))
-        gu, gv = shell.gradient_norms(u, v, Tt)
+        gu, gv = yield ("gradient_norms", u, v, Tt)
         gb = gu if side == "right" else gv
         b_end = bk + (p - h) * gb
         b_root = bk - (r + h) * gb      # r into the owner past its set-back side
@@ -425,21 +484,19 @@ def joint(model, side: str, row: int, col: int) -> Joint:
         Aa = np.broadcast_to(A[:, None, :], bl.shape)
         Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
         u, v = uv(Aa, bl)
-        return shell.points(u, v, Tb)  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
+        return (yield ("points", u, v, Tb))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
-    tab = tab_lattice(target)
+    tab = yield from tab_lattice(target)
     planes = _section_planes(tab, sweep)
     if target > fine and planes is None:      # not planar after all: dense sections
-        tab = tab_lattice(fine)
+        tab = yield from tab_lattice(fine)
         planes = _section_planes(tab, sweep)
     if planes is not None:
         tab = _onto_planes(tab, planes)
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
-    j = Joint(side, owner, receiver, tab, sweep, length, tol, planes)
-    cache[key] = j
-    return j
+    return Joint(side, owner, receiver, tab, sweep, length, tol, planes)
 
 
 # a planar sweep needs the insertion path well across the edge: |cos| of the

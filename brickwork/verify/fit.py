@@ -363,24 +363,38 @@ def _pair_minima(groups, search: float = float("inf")) -> list[float]:
             yield owner[blk], a0[blk] + local // mb[blk], b0[blk] + local % mb[blk]
 
     def box(X):
+        """Per row: its box's corners and its first point, each as (3, n) coordinates."""
         X = X.reshape(len(X), -1, 3)
-        return X.min(1), X.max(1), X[:, 0]
+        return tuple(np.ascontiguousarray(c.T) for c in (X.min(1), X.max(1), X[:, 0]))
+
+    def lower(into, g, values):
+        """``into[g] = min(into[g], values)`` for g non-decreasing (the pairs come group by group)."""
+        if len(g):
+            run = np.flatnonzero(np.diff(g, prepend=-1))
+            into[g[run]] = np.minimum(into[g[run]], np.minimum.reduceat(values, run))
+
+    def norm(d):
+        return np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
 
     bound = np.full(len(groups), np.inf)
-    boxes = []
-    for dist, A, B, *index in kinds:
+    boxes, index = [], []
+    for dist, A, B, *where in kinds:
         (alo, ahi, a_first), (blo, bhi, b_first) = box(A), box(B)
         boxes.append((alo, ahi, blo, bhi))
-        for g, i, j in chunks(*index):
-            np.minimum.at(bound, g, np.sqrt(((a_first[i] - b_first[j]) ** 2).sum(1)))
+        kept = [] if where[-1] <= 4 * _FLAT else None      # a few chunks: their pairs serve both passes
+        for g, i, j in chunks(*where):
+            lower(bound, g, norm(a_first[:, i] - b_first[:, j]))
+            if kept is not None:
+                kept.append((g, i, j))
+        index.append(kept)
     reach = np.minimum(bound, search) * (1.0 + 1e-6)
     out = np.full(len(groups), np.inf)
-    for (dist, A, B, *index), (alo, ahi, blo, bhi) in zip(kinds, boxes):
-        for g, i, j in chunks(*index):
-            gap = np.maximum(np.maximum(blo[j] - ahi[i], alo[i] - bhi[j]), 0.0)
-            keep = np.flatnonzero(np.sqrt((gap * gap).sum(1)) <= reach[g])
+    for (dist, A, B, *where), (alo, ahi, blo, bhi), kept in zip(kinds, boxes, index):
+        for g, i, j in (kept if kept is not None else chunks(*where)):
+            gap = np.maximum(np.maximum(blo[:, j] - ahi[:, i], alo[:, i] - bhi[:, j]), 0.0)
+            keep = np.flatnonzero(norm(gap) <= reach[g])
             if len(keep):
-                np.minimum.at(out, g[keep], dist(A[i[keep]], B[j[keep]]))
+                lower(out, g[keep], dist(A[i[keep]], B[j[keep]]))
     return out.tolist()
 
 

@@ -101,7 +101,8 @@ def swept_volume_in(xm, w, ym, floor: float = 0.0) -> float:
     lead = n @ w > 1e-9 * np.linalg.norm(n, axis=1) * wl
     if not lead.any():
         return total
-    ylo, yhi = (np.asarray(b, dtype=np.float64) for b in np.split(np.asarray(ym.bounding_box()), 2))
+    box = ym.bounding_box()
+    ylo, yhi = np.array(box[:3], dtype=np.float64), np.array(box[3:], dtype=np.float64)
     T = T[lead]
     P = np.concatenate([T, T + w], axis=1)                    # (k, 6, 3): each prism's corners
     plo, phi = P.min(1), P.max(1)
@@ -114,6 +115,7 @@ def swept_volume_in(xm, w, ym, floor: float = 0.0) -> float:
 
 
 CLEAR_EPS = 1e-9      # x the largest |coordinate|: a gap that no rounding of a boolean closes
+_SAT_CHUNK = 20_000   # prism-triangle pairs tested at once
 
 
 def prisms_clear(P: np.ndarray, w: np.ndarray, ym, boxes=None) -> np.ndarray:
@@ -143,16 +145,17 @@ def prisms_clear(P: np.ndarray, w: np.ndarray, ym, boxes=None) -> np.ndarray:
     for d in range(3):
         meets &= (plo[:, None, d] <= thi[None, :, d] + eps) & (phi[:, None, d] + eps >= tlo[None, :, d])
     i, j = np.nonzero(meets)
-    if len(i):
-        touch = ~_separated(P[i], YT[j], w, eps)
-        clear[i[touch]] = False
+    for c in range(0, len(i), _SAT_CHUNK):
+        ic, jc = i[c:c + _SAT_CHUNK], j[c:c + _SAT_CHUNK]
+        clear[ic[~_separated(P[ic], YT[jc], w, eps)]] = False
     # clear of every face, so wholly outside ym or wholly inside: outside when a corner lies
     # outside ym's box, else by the winding number of a corner
     ylo, yhi = tlo.min(0), thi.max(0)
     out = np.any((P < ylo - eps) | (P > yhi + eps), axis=(1, 2))
     k = np.flatnonzero(clear & ~out)
-    if len(k):
-        clear[k] = np.abs(winding_numbers(P[k, 0], YT)) < 0.25
+    step = max(1, _SAT_CHUNK // len(YT))
+    for c in range(0, len(k), step):
+        clear[k[c:c + step]] = np.abs(winding_numbers(P[k[c:c + step], 0], YT)) < 0.25
     return clear
 
 

@@ -4,7 +4,9 @@
 A build (``pipeline.build(..., verify=True)``, every deliverable) of a design, with
 the stages timed by wrappers installed in this process only (no file changed):
 model and units (everything before the manifest's deliverables), each deliverable
-(plates: orientation, packing, 3MF files; model.3dm; preview.glb; guide) and each
+(plates: orientation, packing, 3MF files; model.3dm; preview.glb; guide - with
+several workers the plate files and model.3dm are written side by side, with
+preview.glb and the guide meanwhile, and timed together) and each
 family of the check (wall-clock seconds; with several workers the check's families
 run side by side, so only their total is printed). Then the rebuild a designer makes:
 the same design with ``connectors.tolerance`` changed, into the same folder.
@@ -37,6 +39,8 @@ STAGES = [
     ("brickwork.job.plates", "pack", "plates: packing"),
     ("brickwork.job.plates", "write_plate_files", "plates: 3MF files"),
     ("brickwork.export.rhino", "write_3dm", "model.3dm"),
+    # with several workers: the plate files and model.3dm on one pool, the other files meanwhile
+    ("brickwork.deliverables", "_files_side_by_side", "3MF files + model.3dm, glb, guide"),
     ("brickwork.export.glb", "write_glb", "preview.glb"),
     ("brickwork.guide", "write_guide", "assembly guide"),
     ("brickwork.deliverables", "write_deliverables", "deliverables (all)"),

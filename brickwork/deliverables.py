@@ -11,6 +11,15 @@ must work from the folder alone.
 Writers run in the order of ``WRITERS``; each one is ``fn(out, model, design)``
 and may rewrite ``manifest.json`` (e.g. to record plates) with
 ``brickwork.export.manifest`` helpers.
+
+With several workers and both "plates" and "rhino" to write, the two longest
+parts - the plate files and ``model.3dm`` - run side by side instead: the plates
+are oriented and packed and recorded in ``manifest.json`` first
+(:func:`brickwork.job.plates.plan_plates`), then one pool of forked workers
+writes the plate files and the runs of units of ``model.3dm``
+(:func:`brickwork.export.rhino.plan_3dm`) while this process writes the other
+files, which read the manifest as the plates left it. The bytes are those of the
+writers run one after the other.
 """
 
 from __future__ import annotations
@@ -52,6 +61,8 @@ def write_deliverables(out: Path, model, design, skip: frozenset = frozenset(), 
             # read here, before the writers fork their workers, which then inherit the meshes
             for e in folder.load(out)["units"]:
                 folder.read_unit_mesh(Path(out) / e["file"])
+        if workers > 1 and not {"plates", "rhino"} & skip:
+            return _side_by_side(Path(out), model, design, skip, workers)
         for name, target in WRITERS:
             if name in skip:
                 continue
@@ -60,3 +71,41 @@ def write_deliverables(out: Path, model, design, skip: frozenset = frozenset(), 
             getattr(importlib.import_module(module), fn)(Path(out), model, design, **extra)
             done.append(name)
     return done
+
+
+def _side_by_side(out: Path, model, design, skip: frozenset, workers: int) -> list[str]:
+    """The writers with the plate files and ``model.3dm`` on one pool of ``workers`` forked
+    processes, the other writers meanwhile in this one (see the module docstring)."""
+    from brickwork.export import rhino
+    from brickwork.job import plates
+
+    _, plate_jobs = plates.plan_plates(out, model, design, workers=workers)
+    plan = rhino.plan_3dm(out, model, design, workers)
+    try:
+        _files_side_by_side(out, model, design, skip, plate_jobs, plan, workers)
+    finally:
+        plan.discard()
+    return written(skip)
+
+
+def _files_side_by_side(out: Path, model, design, skip, plate_jobs, plan, workers: int) -> None:
+    """The plate files and the parts of ``model.3dm`` on the pool, the other writers here meanwhile,
+    then ``model.3dm`` joined."""
+    import importlib
+
+    from brickwork.job.plates import run_job
+    from brickwork.job.pool import fork_start
+
+    # the longest first (a unit costs about twice as much in model.3dm as on a plate)
+    jobs = sorted([(n, job) for n, job in plate_jobs] + [(2.2 * n, job) for n, job in plan.jobs],
+                  key=lambda j: -j[0])
+    wait = fork_start(run_job, [job for _, job in jobs], workers, chunks_per_worker=len(jobs))
+    try:
+        for name, target in WRITERS:
+            if name in skip or name in ("plates", "rhino"):
+                continue
+            module, fn = target.split(":")
+            getattr(importlib.import_module(module), fn)(out, model, design)
+    finally:
+        wait()
+    plan.finish()

@@ -31,7 +31,9 @@ shares are joined into one file (the same bytes as one worker writes).
 
 from __future__ import annotations
 
+import functools
 import struct
+import sys
 import uuid
 import zlib
 from collections import deque
@@ -64,46 +66,73 @@ def write_3dm(out, model=None, design=None, workers: int = 1) -> Path:
     the same bytes as one archive of everything, since openNURBS writes every
     object record on its own, from that object alone. Returns the path written.
     """
-    import rhino3dm  # noqa: F401  (here, so that forked workers inherit the module)
-
     from brickwork.job.pool import fork_map
+
+    plan = plan_3dm(out, model, design, workers)
+    try:
+        fork_map(_run, [job for _, job in plan.jobs], workers, chunks_per_worker=1)
+        return plan.finish()
+    finally:
+        plan.discard()
+
+
+def _run(job):
+    return job()
+
+
+class Plan3dm:
+    """``model.3dm`` in parts: ``jobs`` (``(units, job)`` pairs; each ``job()`` writes the archive of
+    one run of units, in any process), then ``finish()`` joins them into ``OUT/model.3dm`` and
+    returns its path; ``discard()`` removes the parts (call it in any case)."""
+
+    def __init__(self, out: Path, raws: list[Path], jobs: list):
+        self.out, self.raws, self.jobs = out, raws, jobs
+
+    def finish(self) -> Path:
+        final = self.out / FILE_NAME
+        with folder.replacing(final) as tmp:
+            _normalise(self.raws[0], tmp, FILE_NAME, self.raws[1:])
+        return final
+
+    def discard(self) -> None:
+        for raw in self.raws:
+            raw.unlink(missing_ok=True)
+
+
+def plan_3dm(out, model=None, design=None, parts: int = 1) -> Plan3dm:
+    """The work of :func:`write_3dm` in ``parts`` runs of units (fewer for a small model)."""
+    import rhino3dm  # noqa: F401  (here, so that forked workers inherit the module)
 
     out = Path(out)
     manifest = folder.load(out)
     design = folder.design_of(manifest, design)
     model = folder.model_of(manifest, model)
     units = folder.unit_entries(manifest)
-    parts = max(1, min(int(workers or 1), len(units) // _MIN_UNITS_PER_PART))
+    parts = max(1, min(int(parts or 1), len(units) // _MIN_UNITS_PER_PART))
     size, extra = divmod(len(units), parts)
     spans, start = [], 0
     for k in range(parts):
         spans.append((start, start + size + (1 if k < extra else 0)))
         start = spans[-1][1]
-
-    final = out / FILE_NAME
     raws = [out / f".{FILE_NAME}.raw{k}" for k in range(parts)]
+    surface = design_surface(model, 1.0 / factor(design.units))   # here, once, before any fork
 
     def part(k: int) -> int:
-        f = _archive(out, manifest, design, model, units[spans[k][0]:spans[k][1]], surface=k == 0)
+        f = _archive(out, manifest, design, units[spans[k][0]:spans[k][1]], surface if k == 0 else None)
         if not f.Write(str(raws[k]), ARCHIVE_VERSION):
             raise OSError(f"rhino3dm could not write {raws[k]}")
         return k
 
-    try:
-        fork_map(part, range(parts), parts, chunks_per_worker=1)
-        with folder.replacing(final) as tmp:
-            _normalise(raws[0], tmp, FILE_NAME, raws[1:])
-    finally:
-        for raw in raws:
-            raw.unlink(missing_ok=True)
-    return final
+    jobs = [(b - a, functools.partial(part, k)) for k, (a, b) in enumerate(spans)]
+    return Plan3dm(out, raws, jobs)
 
 
 _MIN_UNITS_PER_PART = 16    # fewer units per worker are not worth a process
 
 
-def _archive(out: Path, manifest: dict, design, model, units: list[dict], surface: bool = True):
-    """A ``rhino3dm.File3dm`` with the layers, the design surface (when ``surface``) and ``units``."""
+def _archive(out: Path, manifest: dict, design, units: list[dict], surface=None):
+    """A ``rhino3dm.File3dm`` with the layers, ``surface`` (the design surface and how it was made,
+    from :func:`design_surface`; None for none) and ``units``."""
     import rhino3dm
 
     unit = design.units
@@ -119,8 +148,8 @@ def _archive(out: Path, manifest: dict, design, model, units: list[dict], surfac
         layer.Id = _uid("layer", name)
         layers[name] = f.Layers.Add(layer)
 
-    if surface:
-        nurbs, representation = design_surface(model, 1.0 / factor(unit))
+    if surface is not None:
+        nurbs, representation = surface
         attrs = rhino3dm.ObjectAttributes()
         attrs.Name = SURFACE_LAYER
         attrs.LayerIndex = layers[SURFACE_LAYER]
@@ -163,17 +192,15 @@ def design_surface(model, scale: float):
     import rhino3dm
 
     from brickwork.surfaces.base import Reoriented
-    from brickwork.surfaces.nurbs import NurbsSurface
-    from brickwork.surfaces.quad import BilinearSurface
-    from brickwork.surfaces.rectangle import RectangleSurface
 
     inner = model.surface
     while isinstance(inner, Reoriented):   # reorientation changes parameters, not the shape
         inner = inner.inner
-    if isinstance(inner, NurbsSurface):
+    if _is(inner, "brickwork.surfaces.nurbs", "NurbsSurface"):
         return (_nurbs(rhino3dm, inner.degree_u, inner.degree_v, inner.points * scale, inner.weights,
                        inner.knots_u, inner.knots_v), "exact NURBS")
-    if isinstance(inner, (RectangleSurface, BilinearSurface)):
+    if _is(inner, "brickwork.surfaces.rectangle", "RectangleSurface") or \
+            _is(inner, "brickwork.surfaces.quad", "BilinearSurface"):
         s = model.surface
         corners = s.evaluate(np.array([[0.0, 0.0], [1.0, 1.0]]), np.array([[0.0, 1.0], [0.0, 1.0]]))
         knots = np.array([0.0, 0.0, 1.0, 1.0])
@@ -190,6 +217,14 @@ def design_surface(model, scale: float):
     return (_nurbs(rhino3dm, 1, 1, pts * scale, np.ones(pts.shape[:2]), ku, kv),
             (f"degree-1 NURBS through {len(lu)} x {len(lv)} samples: the build's lattice (which follows "
              f"unit.chord_tolerance = {tol:g} mm) with every step halved"))
+
+
+def _is(obj, module: str, name: str) -> bool:
+    """``isinstance(obj, module.name)`` without importing ``module``: when it has not been
+    imported, nothing is an instance of its classes (the NURBS and quad modules import
+    scipy.interpolate, a good part of a second, which a rectangle design never needs)."""
+    mod = sys.modules.get(module)
+    return mod is not None and isinstance(obj, getattr(mod, name))
 
 
 def _halved(t: np.ndarray) -> np.ndarray:
@@ -363,4 +398,4 @@ def _fixed_properties(table: bytes, file_name: str) -> bytes:
     return bytes(out)
 
 
-__all__ = ["write_3dm", "design_surface", "unit_strings", "FILE_NAME", "SURFACE_LAYER", "RHINO_UNITS"]
+__all__ = ["write_3dm", "plan_3dm", "Plan3dm", "design_surface", "unit_strings", "FILE_NAME", "SURFACE_LAYER", "RHINO_UNITS"]

@@ -22,6 +22,7 @@ and records everything in ``manifest.json``:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,6 +70,8 @@ def orient_units(out: Path, entries, printer, mm_per_unit: float, model=None, pr
         return UnitPrint(e["id"], int(e["row"]), int(e["column"]), e["file"], o)
 
     if workers > 1:
+        import scipy.spatial  # noqa: F401  (the hulls' qhull: imported once, here, not in every worker)
+
         return fork_map(one, entries, workers)
     return [one(e) for e in tqdm(entries, desc="orienting", unit="unit", disable=not progress, leave=False)]
 
@@ -113,6 +116,20 @@ def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_
     {plate index: [ids]} and the transforms by id."""
     from brickwork.job.pool import fork_map
 
+    ids, transforms, jobs = plate_file_jobs(out, folder, prints, placements, unit, mm_per_unit)
+    fork_map(run_job, [job for _, job in jobs], workers, chunks_per_worker=len(jobs))
+    return ids, transforms
+
+
+def run_job(job):
+    """Run one of the zero-argument jobs of :func:`plate_file_jobs` (for ``fork_map``)."""
+    return job()
+
+
+def plate_file_jobs(out: Path, folder: str, prints, placements, unit: str, mm_per_unit: float):
+    """What :func:`write_plate_files` does, left to run: ``(ids, transforms, jobs)`` with ``jobs``
+    a list of ``(units, job)``, one per plate, the largest first; ``job()`` writes the plate's
+    file (in any process: the jobs are independent)."""
     transforms = {}
     by_plate: dict[int, list[int]] = {}
     for i, (p, pl) in enumerate(zip(prints, placements)):
@@ -140,9 +157,9 @@ def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_
 
     # the largest plates first, so that no worker is left with a big one at the end
     order = sorted(by_plate, key=lambda k: (-len(by_plate[k]), k))
-    fork_map(plate, order, workers, chunks_per_worker=len(order))
+    jobs = [(len(by_plate[k]), functools.partial(plate, k)) for k in order]
     ids = {k: [prints[i].id for i in by_plate[k]] for k in sorted(by_plate)}
-    return ids, transforms
+    return ids, transforms, jobs
 
 
 def plan_summary(prints, placements, printer, method, three_d, mm_per_unit, folder, ids):
@@ -181,6 +198,17 @@ def print_entry(p: UnitPrint, pl, transform, mm_per_unit: float, folder: str, be
 def write_plates(out, model, design, progress: bool = False, workers: int = 1) -> dict:
     """The "plates" deliverable (see module docstring); returns the manifest's "plates" dict.
     Orientation and the plate files run on ``workers`` processes (the same bytes for any number)."""
+    from brickwork.job.pool import fork_map
+
+    summary, jobs = plan_plates(out, model, design, progress, workers)
+    fork_map(run_job, [job for _, job in jobs], workers, chunks_per_worker=len(jobs))
+    return summary
+
+
+def plan_plates(out, model, design, progress: bool = False, workers: int = 1):
+    """:func:`write_plates` but for the plate files: orients (on ``workers`` processes) and packs
+    the units and records it all in ``manifest.json``; returns the "plates" dict and the jobs
+    that write the plate files (see :func:`plate_file_jobs`), for the caller to run."""
     out = Path(out)
     mpath = out / "manifest.json"
     manifest = read_manifest(mpath)
@@ -193,11 +221,11 @@ def write_plates(out, model, design, progress: bool = False, workers: int = 1) -
 
         raise DesignError("grid", not_fitting_message(prints, printer, grid_suggestion(design, model)))
     placements, method, three_d = pack(prints, printer)
-    ids, transforms = write_plate_files(out, PLATES_DIR, prints, placements, unit, f, workers=workers)
+    ids, transforms, jobs = plate_file_jobs(out, PLATES_DIR, prints, placements, unit, f)
     summary = plan_summary(prints, placements, printer, method, three_d, f, PLATES_DIR, ids)
     for e, p, pl in zip(manifest["units"], prints, placements):
         assert e["id"] == p.id
         e["print"] = print_entry(p, pl, transforms[p.id], f, PLATES_DIR, printer.bed)
     manifest["plates"] = summary
     write_manifest(mpath, manifest)
-    return summary
+    return summary, jobs

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import multiprocessing as mp
 
-_JOB = None   # (fn, items) of the running map, inherited by forked workers
+_JOBS: dict = {}   # token -> (fn, items) of the running maps, inherited by forked workers
+_TOKENS = iter(range(1 << 62))
 
 
 def _run(span):
-    fn, items = _JOB
-    return [fn(x) for x in items[span[0]:span[1]]]
+    token, start, end = span
+    fn, items = _JOBS[token]
+    return [fn(x) for x in items[start:end]]
 
 
 def fork_map(fn, items, workers: int = 1, chunks_per_worker: int = 4) -> list:
@@ -25,11 +27,21 @@ def fork_map(fn, items, workers: int = 1, chunks_per_worker: int = 4) -> list:
     ``fn`` may be any callable (a closure too: it is inherited, not pickled); its results
     must pickle. An exception in ``fn`` is raised here as it is.
     """
-    global _JOB
+    return fork_start(fn, items, workers, chunks_per_worker)()
+
+
+def fork_start(fn, items, workers: int = 1, chunks_per_worker: int = 4):
+    """Start ``fork_map(fn, items, workers, chunks_per_worker)`` and return a function that waits
+    for it and returns its results, so that the caller can do other work in the meantime.
+
+    The workers are forked here, so they see the state of this moment; they take the chunks
+    in order, each the next one when it is free (put the longest items first). With one
+    worker nothing runs until the returned function is called.
+    """
     items = list(items)
     workers = max(1, min(int(workers or 1), len(items)))
     if workers == 1:
-        return [fn(x) for x in items]
+        return lambda: [fn(x) for x in items]
     import concurrent.futures as cf
     from concurrent.futures.process import BrokenProcessPool
 
@@ -37,21 +49,37 @@ def fork_map(fn, items, workers: int = 1, chunks_per_worker: int = 4) -> list:
 
     parts = min(len(items), workers * chunks_per_worker)
     size, extra = divmod(len(items), parts)
+    token = next(_TOKENS)
     spans, start = [], 0
     for k in range(parts):
         end = start + size + (1 if k < extra else 0)
-        spans.append((start, end))
+        spans.append((token, start, end))
         start = end
-    _JOB = (fn, items)
+    _JOBS[token] = (fn, items)
+    ex = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"))
     try:
-        with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as ex:
-            try:
-                return [r for part in ex.map(_run, spans) for r in part]
-            except BrokenProcessPool:
-                raise GeometryError(None, "a worker process died (killed, or out of memory) while "
-                                          "writing the print job") from None
-    finally:
-        _JOB = None
+        futures = [ex.submit(_run, span) for span in spans]    # forks every worker at the first
+    except BaseException:
+        ex.shutdown(cancel_futures=True)
+        _JOBS.pop(token, None)
+        raise
+
+    def wait() -> list:
+        try:
+            with ex:
+                try:
+                    return [r for f in futures for r in f.result()]
+                except BrokenProcessPool:
+                    raise GeometryError(None, "a worker process died (killed, or out of memory) while "
+                                              "writing the print job") from None
+                except BaseException:
+                    for f in futures:
+                        f.cancel()
+                    raise
+        finally:
+            _JOBS.pop(token, None)
+
+    return wait
 
 
-__all__ = ["fork_map"]
+__all__ = ["fork_map", "fork_start"]

@@ -308,7 +308,7 @@ def _contenders(vertices, hull_normals, hull_adj, hull_edge, normals, directions
     norm = np.sqrt((ev**2).sum(axis=2))
     unsure |= (np.abs(norm - 1e-10) < n_band).any(axis=1)
     rows = norm > 1e-10                                          # the loop's unit edge directions
-    unsure |= live & ~rows.any(axis=1)                           # the loop has no rectangle there
+    unsure |= live & ((count == 0) | ~rows.any(axis=1))          # the loop has no rectangle there
     u = ev / np.where(rows, norm, 1.0)[..., None]
     perp = np.stack([-u[..., 1], u[..., 0]], axis=2)
     E0t = E0.transpose(0, 2, 1)

@@ -20,7 +20,9 @@ The path as a whole is tested exactly, so nothing can pass between two samples: 
 region X sweeps from the first sample to the last is X there and the prisms of its faces
 that face the way it goes (:func:`swept_volume_in`), and its intersection with Y must stay
 below the same limit. The samples run only for a pair that fails it: they say where on
-the path and how deep (the figures), or that the collision lies between them.
+the path and how deep (the figures), or that the collision lies between them. A prism
+proved clear of Y without a boolean (:func:`prisms_clear`: a separating plane against each
+of Y's triangles, and a corner outside Y) adds nothing and is not intersected.
 """
 
 from __future__ import annotations

@@ -37,7 +37,9 @@ segment-to-segment distances between their edges. Two triangles that do not
 intersect are closest at a vertex of one against the other or between two
 edges, so this is the exact least distance between the side and the walls
 facing it (the same figure as manifold3d's ``min_gap`` over all sides). The
-files are float32, so figures are good to about 1e-7 of the model's size.
+files are float32, so figures are good to about 1e-7 of the model's size. A pair
+whose boxes lie farther apart than a bound on the least distance (or than the search
+reach) cannot give it and is not evaluated; all tabs' pairs are evaluated together.
 
 A side that the insertion path opens (the notch is the grown tab swept along the
 direction w in which the tab travels relative to the receiver; a side whose

@@ -161,3 +161,18 @@ def test_packing_refuses_an_item_larger_than_the_bed():
     with pytest.raises(ValueError, match="larger than the bed"):
         pack_2d([(300.0, 10.0, 10.0)], (250.0, 210.0, 220.0), 5.0)
     assert isinstance(pack_2d([(10.0, 300.0 - 90, 5.0)], (250.0, 210.0, 220.0), 5.0)[0], Placement)
+
+
+def test_trimesh_can_rewind_a_hull():
+    """The min-volume box falls back to trimesh (brickwork.job.obb) on hulls it cannot vouch
+    for; trimesh re-winds an inconsistently wound hull with networkx, which must be installed
+    (without it the build crashed with ModuleNotFoundError on such a unit)."""
+    import trimesh
+
+    box = trimesh.creation.box(extents=(3.0, 2.0, 1.0))
+    faces = box.faces.copy()
+    faces[0] = faces[0][::-1]
+    bad = trimesh.Trimesh(box.vertices, faces, process=False)
+    assert not bad.is_winding_consistent
+    trimesh.repair.fix_winding(bad)
+    assert bad.is_winding_consistent

@@ -290,12 +290,19 @@ def _side_pairs(tab_V, tab_F, rec_V, rec_F, frames, sweep, search) -> list:
             continue
         lo, hi = tlo[on].min(0) - grow, thi[on].max(0) + grow
         walls = facing[:, s] & np.all(rhi >= lo, axis=1) & np.all(rlo <= hi, axis=1)
-        pairs = (("vt", tab_V[np.unique(tab_F[on])], rtri[walls]),                  # tab vertices, wall triangles
-                 ("vt", rec_V[np.unique(rec_F[walls])], tri[on]),                   # wall vertices, tab triangles
-                 ("ee", tab_V[te[np.unique(te_of[on])]], rec_V[re[np.unique(re_of[walls])]]))   # edges
+        pairs = (("vt", tab_V[_used(tab_F[on], len(tab_V))], rtri[walls]),           # tab vertices, wall triangles
+                 ("vt", rec_V[_used(rec_F[walls], len(rec_V))], tri[on]),            # wall vertices, tab triangles
+                 ("ee", tab_V[te[_used(te_of[on], len(te))]], rec_V[re[_used(re_of[walls], len(re))]]))   # edges
         entry = bool(sweep is not None and float(np.dot(sweep, normals[s])) > ENTRY_COS)
         out.append((SIDES[s], entry, pairs))
     return out
+
+
+def _used(idx, n):
+    """The distinct values of the indices ``idx`` (< n), sorted (np.unique without its sort)."""
+    mask = np.zeros(n, dtype=bool)
+    mask[idx.ravel()] = True
+    return np.flatnonzero(mask)
 
 
 def _tri_box(T):

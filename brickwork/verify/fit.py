@@ -396,7 +396,10 @@ def _pair_minima(groups, search: float = float("inf")) -> list[float]:
             if kept is not None:
                 kept.append((g, i, j))
         index.append(kept)
-    reach = np.minimum(bound, search) * (1.0 + 1e-6)
+    # the margin covers the rounding of the distances (relative, and absolute: 1e-12 of the
+    # coordinates, for a bound of about 0)
+    scale = max((max(float(np.abs(A).max()), float(np.abs(B).max())) for _, A, B, *_ in kinds), default=0.0)
+    reach = np.minimum(bound, search) * (1.0 + 1e-6) + 1e-12 * scale
     out = np.full(len(groups), np.inf)
     for (dist, A, B, *where), (alo, ahi, blo, bhi), kept in zip(kinds, boxes, index):
         for g, i, j in (kept if kept is not None else chunks(*where)):

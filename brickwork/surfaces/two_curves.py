@@ -9,7 +9,6 @@ curves equally and connects the N-th points). S(u, v) = (1 - v) B(u) + v T(u).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..errors import DesignError
 from .base import Surface
@@ -83,6 +82,8 @@ def check_gap(surf: TwoCurvesSurface, n: int = 4097, tol: float = 1e-6) -> None:
     A dense sample finds the candidate minima, each refined with a bounded
     scalar minimisation so that a touch between samples is not missed.
     """
+    from scipy.optimize import minimize_scalar   # (0.3-0.5 s to import: only two-curves designs pay it)
+
     u = np.linspace(0.0, 1.0, n)
     b, t = surf.bottom(u), surf.top(u)
     size = bbox_diagonal(np.concatenate([b, t]))

@@ -23,67 +23,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from brickwork.unit.shell import project_on_sheets
+from brickwork.unit.shell import strips as _strips
 from brickwork.verify.solids import float32_step
 
-_H = 1e-7          # parameter step of the finite-difference derivatives
 _STEPS = 4
 _BATCH = 200_000   # samples projected at once
 SLACK = 1.01       # x chord tolerance
 
 
-def _strips(creases: np.ndarray, a: np.ndarray):
-    """(lo, hi) of the interval between creases that holds each parameter ``a`` (the facet's
-    centroid), or (None, None) when the surface has no crease in that direction."""
-    if not len(creases):
-        return None, None
-    edges = np.concatenate([[-np.inf], creases, [np.inf]])
-    k = np.searchsorted(creases, a)
-    return edges[k], edges[k + 1]
-
-
-def _sheet(shell, u, v, tt, strips):
-    """X(u, v, t), continued as a plane beyond the crease lines that bound each sample's
-    strip: the back face of a folded surface is every strip's offset sheet, each extended
-    to the mitre where it meets the next (:meth:`Shell.mitred`), so a sample there is
-    measured against its own strip's sheet rather than against the other strip's."""
-    (ulo, uhi), (vlo, vhi) = strips
-    if ulo is None and vlo is None:
-        return shell.points(u, v, tt)
-    eps = 1e-9
-    uc = u if ulo is None else np.clip(u, ulo + eps, uhi - eps)
-    vc = v if vlo is None else np.clip(v, vlo + eps, vhi - eps)
-    x = shell.points(uc, vc, tt)
-    if ulo is not None:
-        du = np.sign(0.5 * (ulo + uhi) - uc) * _H          # a step that stays inside the strip
-        du = np.where(np.isfinite(du) & (du != 0), du, _H)
-        x = x + ((u - uc) / du)[:, None] * (shell.points(uc + du, vc, tt) - shell.points(uc, vc, tt))
-    if vlo is not None:
-        dv = np.sign(0.5 * (vlo + vhi) - vc) * _H
-        dv = np.where(np.isfinite(dv) & (dv != 0), dv, _H)
-        x = x + ((v - vc) / dv)[:, None] * (shell.points(uc, vc + dv, tt) - shell.points(uc, vc, tt))
-    return x
-
-
 def _project(shell, closed_u: bool, p: np.ndarray, u: np.ndarray, v: np.ndarray, t: float,
              strips=((None, None), (None, None))) -> np.ndarray:
     """Distances (n,) from points p (n, 3) to X(., ., t) of ``shell``, Gauss-Newton from (u, v)
-    (on a folded surface, to each sample's own strip's sheet: :func:`_sheet`)."""
-    def clamp(u, v):
-        return (np.mod(u, 1.0) if closed_u else np.clip(u, 0.0, 1.0)), np.clip(v, 0.0, 1.0)
-
-    tt = np.full_like(u, t)
-    for _ in range(_STEPS):
-        x = _sheet(shell, u, v, tt, strips)
-        xu = (_sheet(shell, u + _H, v, tt, strips) - _sheet(shell, u - _H, v, tt, strips)) / (2 * _H)
-        xv = (_sheet(shell, u, v + _H, tt, strips) - _sheet(shell, u, v - _H, tt, strips)) / (2 * _H)
-        r = p - x
-        a, b, c = (xu * xu).sum(-1), (xu * xv).sum(-1), (xv * xv).sum(-1)
-        ru, rv = (xu * r).sum(-1), (xv * r).sum(-1)
-        det = a * c - b * b
-        det = np.where(np.abs(det) > 0, det, 1.0)
-        u, v = clamp(u + (c * ru - b * rv) / det, v + (a * rv - b * ru) / det)
-    x = _sheet(shell, u, v, tt, strips)
-    return np.linalg.norm(p - x, axis=-1)
+    (on a folded surface, to each sample's own strip's sheet: :func:`brickwork.unit.shell.sheet`)."""
+    return project_on_sheets(shell, closed_u, p, u, v, t, strips, steps=_STEPS)
 
 
 def check_deviation(units: dict, model, mm_per_unit: float, progress: bool = False):
@@ -100,7 +53,7 @@ def check_deviation(units: dict, model, mm_per_unit: float, progress: bool = Fal
     g = model.grid
     shell = model.shell
     closed = bool(g.closed_u)
-    cu, cv = (np.asarray(c, float) for c in getattr(shell, "creases", ((), ())))   # folds: see _sheet
+    cu, cv = (np.asarray(c, float) for c in getattr(shell, "creases", ((), ())))   # folds: see unit.shell.sheet
     lu, lv = np.asarray(g.lattice_u, float), np.asarray(g.lattice_v, float)
     nu = len(lu) - (1 if closed else 0)          # the seam column repeats the first one
     faces = {"front": (model.inner[:nu], 0.0), "back": (model.outer[:nu], float(model.thickness))}

@@ -17,7 +17,7 @@ Every task calls the family's own function (on a part of the work), and the
 ``merge_*`` functions join the parts exactly as the serial loop accumulates them
 (counts summed, least and greatest values taken, the first worst kept on ties,
 failures in the serial order), so ``check.json`` is byte for byte the one a
-1-worker check writes; ``tests/verify/test_check_parallel.py`` compares them, on
+1-worker check writes; ``tests/verify/test_check_files.py`` compares them, on
 good and on broken folders.
 """
 

@@ -175,6 +175,11 @@ def install():
     builder.CrossSection = CSProxy
     builder.notch_pieces = notch_pieces
     builder.joint = wrap_fn("surface: joint() tab/notch lattices (cached)", builder.joint)
+    # the joints of a tile (pipeline._build_batch) and of a unit (build_unit) are computed
+    # together by connectors.joints; both callers look the name up when they run
+    label = "surface: joints() tab/notch lattices, together"
+    connectors.joints = wrap_fn(label, connectors.joints)
+    builder.joints = wrap_fn(label, builder.joints)
     builder.insertion_direction = wrap_fn("surface: insertion_direction", builder.insertion_direction)
     builder.fit_label = wrap_fn("label: fit_label / matplotlib TextPath", builder.fit_label)
     builder.pocket_region = wrap_fn("surface: pocket_region (gradient norms)", builder.pocket_region)

@@ -73,25 +73,6 @@ class BuildReport:
 _MODEL = None  # the model of the running build, inherited by forked workers
 
 
-def _pin_worker(cpus):
-    """Pool initializer: pin this worker to one CPU of its own.
-
-    manifold3d spreads a boolean over threads, which gains nothing on units
-    this small and makes N workers on N cores fight over them; one CPU each
-    keeps every worker on its own core. The CPU follows from the worker's
-    index in the pool (no queue: a queue's feeder thread does not survive a
-    fork cleanly).
-    """
-    if not cpus:
-        return
-    identity = mp.current_process()._identity
-    index = identity[0] - 1 if identity else 0
-    try:
-        os.sched_setaffinity(0, {cpus[index % len(cpus)]})
-    except (AttributeError, OSError):  # no affinity on this platform
-        pass
-
-
 def _build_batch(task):
     """Worker: build and write a batch of units; returns their manifest entries."""
     from .export.stl import write_stl
@@ -293,10 +274,14 @@ def _too_slow(max_seconds, done: int, total: int):
                       "built) and was stopped; nothing was written; raise the limit with --max-seconds")
 
 
-def _init_worker(cpus):
-    """Pool initializer: pin the worker (``_pin_worker``) and let it die with the build
-    (Linux: a worker of a build killed by SIGKILL gets SIGKILL too, instead of idling on)."""
-    _pin_worker(cpus)
+def _init_worker():
+    """Pool initializer: put the worker on a CPU of its own (:func:`brickwork.cpus.pin_worker`:
+    manifold3d's threads gain nothing on units this small, and N workers on N cores would
+    fight over them) and let it die with the build (Linux: a worker of a build killed by
+    SIGKILL gets SIGKILL too, instead of idling on)."""
+    from .cpus import pin_worker
+
+    pin_worker()
     try:
         import ctypes
         import signal
@@ -334,10 +319,8 @@ def _results(batches, workers: int, deadline, max_seconds):
             done += len(res)
             yield res
         return
-    ctx = mp.get_context("fork")
-    avail = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
-    cpus = tuple(avail) if len(avail) >= workers else ()
-    ex = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(cpus,))
+    ctx = mp.get_context("fork")     # safe: the building process is on one CPU (brickwork.cpus)
+    ex = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker)
     futures = collections.deque()
     finished = False
     ahead = 4 * workers      # tasks in flight: enough to keep every worker busy; results are
@@ -446,7 +429,9 @@ def _neighbours(model, row, col):
 def build(design, out_dir, workers: int | None = None, progress: bool = False,
           skip: frozenset = frozenset(), verify: bool = False,
           max_seconds: float | None = None, scheduler=None) -> BuildReport:
-    """Build every unit of ``design`` into ``out_dir`` (see module docstring).
+    """Build every unit of ``design`` into ``out_dir`` (see module docstring), the calling
+    process kept on one CPU meanwhile (:func:`brickwork.cpus.single_cpu`: the workers it
+    forks must not inherit a thread pool; each of them gets a CPU of its own).
 
     ``scheduler`` (issue 5): ``"tcp://HOST:PORT"`` runs the tiles of units on that Dask
     cluster, ``"local"`` on a ``LocalCluster`` of ``workers`` processes
@@ -461,6 +446,13 @@ def build(design, out_dir, workers: int | None = None, progress: bool = False,
     written, and one that runs longer is stopped (LimitError, exit 2; with one worker
     the time is checked between tiles of units).
     """
+    from .cpus import single_cpu
+
+    with single_cpu():
+        return _build(design, out_dir, workers, progress, skip, verify, max_seconds, scheduler)
+
+
+def _build(design, out_dir, workers, progress, skip, verify, max_seconds, scheduler) -> BuildReport:
     if max_seconds is None:
         max_seconds = DEFAULT_MAX_SECONDS
     global _MODEL

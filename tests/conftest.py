@@ -9,6 +9,14 @@ from pathlib import Path
 
 import pytest
 
+import brickwork.cpus  # noqa: E402  (reads the CPUs this process may use before it is pinned)
+
+# Each test process stays on one CPU of its own for the whole session, before anything starts
+# a thread pool (manifold3d's TBB, BLAS): the builds and checks under test fork workers, and
+# a child forked from a process whose TBB pool has threads hangs in its first parallel
+# boolean (brickwork.cpus). The workers those builds fork spread over every CPU again.
+brickwork.cpus.pin_worker(int("".join(ch for ch in os.environ.get("PYTEST_XDIST_WORKER", "gw0") if ch.isdigit()) or 0))
+
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 

@@ -44,8 +44,11 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:           # --help, --version (0) or usage errors (2)
         return int(exc.code) if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    from brickwork.cpus import single_cpu
+
     try:
-        return int(args.run(args))
+        with single_cpu():    # the command forks workers: no thread pools here (brickwork.cpus)
+            return int(args.run(args))
     except (DesignError, OutputError) as exc:
         error(str(exc))
         return 2

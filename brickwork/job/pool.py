@@ -56,7 +56,10 @@ def fork_start(fn, items, workers: int = 1, chunks_per_worker: int = 4):
         spans.append((token, start, end))
         start = end
     _JOBS[token] = (fn, items)
-    ex = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"))
+    from brickwork.cpus import pin_worker
+
+    # forked from a process kept on one CPU (brickwork.cpus.single_cpu), each on a CPU of its own
+    ex = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=pin_worker)
     try:
         futures = [ex.submit(_run, span) for span in spans]    # forks every worker at the first
     except BaseException:

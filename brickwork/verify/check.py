@@ -231,7 +231,17 @@ def run_check(out_dir, progress: bool = False, workers: int | None = 1) -> Check
     ------
     OutputError
         When the folder or its manifest cannot be read (the CLI exits with 2).
+
+    The calling process is kept on one CPU meanwhile (:func:`brickwork.cpus.single_cpu`):
+    the check's workers are forked from it and must not inherit a thread pool.
     """
+    from brickwork.cpus import single_cpu
+
+    with single_cpu():
+        return _run_check(out_dir, progress, workers)
+
+
+def _run_check(out_dir, progress: bool, workers: int | None) -> CheckReport:
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     if not out_dir.is_dir():

@@ -24,7 +24,6 @@ good and on broken folders.
 from __future__ import annotations
 
 import multiprocessing as mp
-import os
 
 _STATE: dict | None = None   # the running check's loaded units etc., inherited by forked workers
 
@@ -214,7 +213,10 @@ def run_families(state: dict, workers: int, progress: bool = False) -> dict:
     _STATE = state
     results = [None] * len(jobs)
     try:
-        ex = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"))
+        from brickwork.cpus import pin_worker
+
+        # forked from a process kept on one CPU (brickwork.cpus.single_cpu), each on a CPU of its own
+        ex = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=pin_worker)
         try:
             futures = {ex.submit(_task, job): k for k, job in enumerate(jobs)}
             bar = None
@@ -258,11 +260,10 @@ def _serial_overlaps(units):
 
 
 def default_workers() -> int:
-    """One worker per CPU this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:
-        return max(1, os.cpu_count() or 1)
+    """One worker per CPU brickwork may use (read before it keeps itself on one)."""
+    from brickwork.cpus import count
+
+    return count()
 
 
 __all__ = ["run_families", "merge_overlaps", "merge_tabs", "merge_fit", "merge_assembly", "default_workers"]

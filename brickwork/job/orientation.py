@@ -1,9 +1,8 @@
 """Print orientation of one unit, by printer technology (all lengths mm).
 
 * ``powder`` and ``resin``: the unit may turn freely, so it goes into the
-  smallest box that holds it (trimesh's minimum-volume oriented box, computed
-  by :mod:`brickwork.job.obb`, or the axis-aligned / principal-axes box when
-  one is as small), turned onto the bed
+  smallest box that holds it (trimesh's minimum-volume oriented box, or the
+  axis-aligned / principal-axes box when one is as small), turned onto the bed
   axes in whichever of the 6 axis permutations fits with the most room; among
   those, powder prefers the lowest height (fewer layers, flat layers pack
   well), resin the smallest footprint (more units per plate).
@@ -99,9 +98,9 @@ def base_rotations(V: np.ndarray) -> list[tuple[str, np.ndarray]]:
     except np.linalg.LinAlgError:
         pass
     try:
-        from brickwork.job.obb import oriented_bounds
+        import trimesh
 
-        to_origin, _ = oriented_bounds(V)
+        to_origin, _ = trimesh.bounds.oriented_bounds(V)
         out.append(("min-volume", _proper(np.asarray(to_origin)[:3, :3])))
     except Exception as exc:  # qhull on a flat or degenerate point set: keep the other boxes
         if "Qhull" not in type(exc).__name__ and "qhull" not in str(exc).lower():
@@ -198,10 +197,10 @@ def _hull_faces(V: np.ndarray):
 
 def _footprint_rotation(P2: np.ndarray) -> tuple[np.ndarray, float]:
     """Rotation about z (3, 3) that aligns the smallest rectangle around 2D points with x, y; its area."""
-    from brickwork.job.obb import oriented_bounds_2D
+    import trimesh
 
     try:
-        T, rect = oriented_bounds_2D(P2)
+        T, rect = trimesh.bounds.oriented_bounds_2D(P2)
     except Exception as exc:  # qhull on collinear points
         if "qhull" not in str(exc).lower() and "Qhull" not in type(exc).__name__:
             raise

@@ -164,9 +164,9 @@ def test_packing_refuses_an_item_larger_than_the_bed():
 
 
 def test_trimesh_can_rewind_a_hull():
-    """The min-volume box falls back to trimesh (brickwork.job.obb) on hulls it cannot vouch
-    for; trimesh re-winds an inconsistently wound hull with networkx, which must be installed
-    (without it the build crashed with ModuleNotFoundError on such a unit)."""
+    """The min-volume box is trimesh's (trimesh.bounds.oriented_bounds); trimesh re-winds an
+    inconsistently wound convex hull with networkx, which must be installed (without it the
+    build crashed with ModuleNotFoundError on such a unit)."""
     import trimesh
 
     box = trimesh.creation.box(extents=(3.0, 2.0, 1.0))

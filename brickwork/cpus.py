@@ -59,6 +59,29 @@ def single_cpu():
             pass
 
 
+@contextlib.contextmanager
+def all_cpus():
+    """Run the block on every CPU of :data:`ALL`, then restore the affinity: for starting
+    processes that are spawned (a fresh interpreter inherits nothing of this one but its
+    affinity, so nothing to hang on), such as a Dask ``LocalCluster``'s workers."""
+    before = _allowed()
+    if len(ALL) < 2 or set(before) == set(ALL):
+        yield
+        return
+    try:
+        os.sched_setaffinity(0, set(ALL))
+    except OSError:
+        yield
+        return
+    try:
+        yield
+    finally:
+        try:
+            os.sched_setaffinity(0, set(before))
+        except OSError:
+            pass
+
+
 def pin_worker(index: int | None = None) -> None:
     """Put this (forked) worker process on a CPU of its own: :data:`ALL`[index], by default
     the index of the worker in its pool."""
@@ -75,4 +98,4 @@ def pin_worker(index: int | None = None) -> None:
         pass
 
 
-__all__ = ["ALL", "count", "single_cpu", "pin_worker"]
+__all__ = ["ALL", "count", "single_cpu", "all_cpus", "pin_worker"]

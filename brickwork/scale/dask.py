@@ -91,9 +91,12 @@ class DaskSession:
         self.client = None
         try:
             if scheduler == "local":
+                from brickwork.cpus import all_cpus
+
                 n = max(1, workers or os.cpu_count() or 1)
-                self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                        dashboard_address=":0")
+                with all_cpus():    # spawned workers: on every CPU, not on the one the build keeps to
+                    self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                            dashboard_address=":0")
                 self.client = distributed.Client(self.cluster)
             else:
                 if "://" not in scheduler or scheduler.startswith(("http://", "https://")):

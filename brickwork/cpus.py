@@ -32,21 +32,12 @@ def count() -> int:
 
 
 @contextlib.contextmanager
-def single_cpu():
-    """Run the block on one CPU (the first of :data:`ALL`), then restore the affinity.
-
-    Thread pools started inside the block (TBB's, BLAS's) have no threads for the rest of
-    the process's life, which is what makes forking workers safe. Nested blocks and a
-    process already on one CPU change nothing."""
-    if len(ALL) < 2:
-        yield
-        return
+def _affinity(cpus):
+    """Run the block on ``cpus`` (a set), then restore the affinity; where the affinity cannot
+    be set, the block runs as it is."""
     before = _allowed()
-    if len(before) < 2:
-        yield
-        return
     try:
-        os.sched_setaffinity(0, {before[0]})
+        os.sched_setaffinity(0, cpus)
     except OSError:
         yield
         return
@@ -60,26 +51,31 @@ def single_cpu():
 
 
 @contextlib.contextmanager
+def single_cpu():
+    """Run the block on one CPU (the first of those the process may use), then restore the
+    affinity.
+
+    Thread pools started inside the block (TBB's, BLAS's) have no threads for the rest of
+    the process's life, which is what makes forking workers safe. Nested blocks and a
+    process already on one CPU change nothing."""
+    now = _allowed()
+    if len(ALL) < 2 or len(now) < 2:
+        yield
+        return
+    with _affinity({now[0]}):
+        yield
+
+
+@contextlib.contextmanager
 def all_cpus():
     """Run the block on every CPU of :data:`ALL`, then restore the affinity: for starting
     processes that are spawned (a fresh interpreter inherits nothing of this one but its
     affinity, so nothing to hang on), such as a Dask ``LocalCluster``'s workers."""
-    before = _allowed()
-    if len(ALL) < 2 or set(before) == set(ALL):
+    if len(ALL) < 2 or set(_allowed()) == set(ALL):
         yield
         return
-    try:
-        os.sched_setaffinity(0, set(ALL))
-    except OSError:
+    with _affinity(set(ALL)):
         yield
-        return
-    try:
-        yield
-    finally:
-        try:
-            os.sched_setaffinity(0, set(before))
-        except OSError:
-            pass
 
 
 def pin_worker(index: int | None = None) -> None:

@@ -224,18 +224,23 @@ def child(units: int, workers: int) -> dict:
     }
 
 
+def child_figures(script, args, what: str) -> dict:
+    """Run ``script --child ARGS`` in a fresh interpreter and return the JSON line it prints
+    last; on failure print its output and stop, naming ``what``."""
+    proc = subprocess.run([sys.executable, str(Path(script).resolve()), "--child", *map(str, args)],
+                          capture_output=True, text=True, cwd=str(ROOT))
+    if proc.returncode != 0:
+        print(" FAILED")
+        sys.stderr.write(proc.stdout + proc.stderr)
+        raise SystemExit(f"{what} failed")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def run_child(units: int, workers: int) -> dict:
     """One build in a fresh interpreter; returns its figures."""
     print(f"  building {units} units with {workers} worker(s) ...", end="", flush=True)
     t0 = time.perf_counter()
-    proc = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--child", str(units), str(workers)],
-        capture_output=True, text=True, cwd=str(ROOT))
-    if proc.returncode != 0:
-        print(" FAILED")
-        sys.stderr.write(proc.stdout + proc.stderr)
-        raise SystemExit(f"benchmark build of {units} units with {workers} workers failed")
-    res = json.loads(proc.stdout.strip().splitlines()[-1])
+    res = child_figures(__file__, (units, workers), f"benchmark build of {units} units with {workers} workers")
     load = res.get("load_before")
     print(f" {time.perf_counter() - t0:.1f} s ({res['ups']:.1f} units/s, "
           f"{res.get('cpu_ms_per_unit', float('nan')):.1f} CPU-ms/unit, "

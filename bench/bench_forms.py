@@ -165,14 +165,8 @@ def child(form: str, units: int, workers: int) -> dict:
 
 def run_child(form: str, units: int, workers: int) -> dict:
     print(f"  {form:10s} {units} units, {workers} worker(s) ...", end="", flush=True)
-    proc = subprocess.run(
-        [sys.executable, str(Path(__file__).resolve()), "--child", form, str(units), str(workers)],
-        capture_output=True, text=True, cwd=str(ROOT))
-    if proc.returncode != 0:
-        print(" FAILED")
-        sys.stderr.write(proc.stdout + proc.stderr)
-        raise SystemExit(f"benchmark build ({form}, {units} units, {workers} workers) failed")
-    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    r = bench_build.child_figures(__file__, (form, units, workers),
+                                  f"benchmark build ({form}, {units} units, {workers} workers)")
     print(f" {r['seconds']:.1f} s, {r['ups']:.1f} units/s, {r['cpu_ms_per_unit']:.1f} CPU-ms/unit, "
           f"load {r['load']:.1f}", flush=True)
     return r

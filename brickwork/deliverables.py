@@ -51,8 +51,6 @@ def written(skip: frozenset = frozenset()) -> list[str]:
 
 def write_deliverables(out: Path, model, design, skip: frozenset = frozenset(), workers: int = 1) -> list[str]:
     """Run every writer not named in ``skip``; returns the names written."""
-    import importlib
-
     from brickwork.export import folder
 
     done = []
@@ -61,16 +59,23 @@ def write_deliverables(out: Path, model, design, skip: frozenset = frozenset(), 
             # read here, before the writers fork their workers, which then inherit the meshes
             for e in folder.load(out)["units"]:
                 folder.read_unit_mesh(Path(out) / e["file"])
-        if workers > 1 and not {"plates", "rhino"} & skip:
+        if workers > 1 and not PARALLEL_WRITERS & skip:
             return _side_by_side(Path(out), model, design, skip, workers)
         for name, target in WRITERS:
             if name in skip:
                 continue
-            module, fn = target.split(":")
             extra = {"workers": workers} if name in PARALLEL_WRITERS and workers > 1 else {}
-            getattr(importlib.import_module(module), fn)(Path(out), model, design, **extra)
+            _run_writer(target, Path(out), model, design, **extra)
             done.append(name)
     return done
+
+
+def _run_writer(target: str, out: Path, model, design, **extra) -> None:
+    """Call the writer ``target`` ("module:function" of ``WRITERS``)."""
+    import importlib
+
+    module, fn = target.split(":")
+    getattr(importlib.import_module(module), fn)(out, model, design, **extra)
 
 
 def _side_by_side(out: Path, model, design, skip: frozenset, workers: int) -> list[str]:
@@ -91,8 +96,6 @@ def _side_by_side(out: Path, model, design, skip: frozenset, workers: int) -> li
 def _files_side_by_side(out: Path, model, design, skip, plate_jobs, plan, workers: int) -> None:
     """The plate files and the parts of ``model.3dm`` on the pool, the other writers here meanwhile,
     then ``model.3dm`` joined."""
-    import importlib
-
     from brickwork.job.plates import run_job
     from brickwork.job.pool import fork_start
 
@@ -102,10 +105,9 @@ def _files_side_by_side(out: Path, model, design, skip, plate_jobs, plan, worker
     wait = fork_start(run_job, [job for _, job in jobs], workers, chunks_per_worker=len(jobs))
     try:
         for name, target in WRITERS:
-            if name in skip or name in ("plates", "rhino"):
+            if name in skip or name in PARALLEL_WRITERS:
                 continue
-            module, fn = target.split(":")
-            getattr(importlib.import_module(module), fn)(out, model, design)
+            _run_writer(target, out, model, design)
     finally:
         wait()
     plan.finish()

@@ -96,8 +96,7 @@ def _side_by_side(out: Path, model, design, skip: frozenset, workers: int) -> li
 def _files_side_by_side(out: Path, model, design, skip, plate_jobs, plan, workers: int) -> None:
     """The plate files and the parts of ``model.3dm`` on the pool, the other writers here meanwhile,
     then ``model.3dm`` joined."""
-    from brickwork.job.plates import run_job
-    from brickwork.job.pool import fork_start
+    from brickwork.job.pool import fork_start, run_job
 
     # the longest first (a unit costs about twice as much in model.3dm as on a plate)
     jobs = sorted([(n, job) for n, job in plate_jobs] + [(2.2 * n, job) for n, job in plan.jobs],

@@ -66,18 +66,14 @@ def write_3dm(out, model=None, design=None, workers: int = 1) -> Path:
     the same bytes as one archive of everything, since openNURBS writes every
     object record on its own, from that object alone. Returns the path written.
     """
-    from brickwork.job.pool import fork_map
+    from brickwork.job.pool import fork_map, run_job
 
     plan = plan_3dm(out, model, design, workers)
     try:
-        fork_map(_run, [job for _, job in plan.jobs], workers, chunks_per_worker=1)
+        fork_map(run_job, [job for _, job in plan.jobs], workers, chunks_per_worker=1)
         return plan.finish()
     finally:
         plan.discard()
-
-
-def _run(job):
-    return job()
 
 
 class Plan3dm:

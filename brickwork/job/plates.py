@@ -114,16 +114,11 @@ def write_plate_files(out: Path, folder: str, prints, placements, unit: str, mm_
                       workers: int = 1):
     """Write ``out/folder/plate-NN.3mf`` (plates on ``workers`` processes); returns
     {plate index: [ids]} and the transforms by id."""
-    from brickwork.job.pool import fork_map
+    from brickwork.job.pool import fork_map, run_job
 
     ids, transforms, jobs = plate_file_jobs(out, folder, prints, placements, unit, mm_per_unit)
     fork_map(run_job, [job for _, job in jobs], workers, chunks_per_worker=len(jobs))
     return ids, transforms
-
-
-def run_job(job):
-    """Run one of the zero-argument jobs of :func:`plate_file_jobs` (for ``fork_map``)."""
-    return job()
 
 
 def plate_file_jobs(out: Path, folder: str, prints, placements, unit: str, mm_per_unit: float):
@@ -198,7 +193,7 @@ def print_entry(p: UnitPrint, pl, transform, mm_per_unit: float, folder: str, be
 def write_plates(out, model, design, progress: bool = False, workers: int = 1) -> dict:
     """The "plates" deliverable (see module docstring); returns the manifest's "plates" dict.
     Orientation and the plate files run on ``workers`` processes (the same bytes for any number)."""
-    from brickwork.job.pool import fork_map
+    from brickwork.job.pool import fork_map, run_job
 
     summary, jobs = plan_plates(out, model, design, progress, workers)
     fork_map(run_job, [job for _, job in jobs], workers, chunks_per_worker=len(jobs))

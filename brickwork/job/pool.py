@@ -21,6 +21,11 @@ def _run(span):
     return [fn(x) for x in items[start:end]]
 
 
+def run_job(job):
+    """Call a zero-argument job (``fork_map(run_job, jobs)`` runs a list of them)."""
+    return job()
+
+
 def fork_map(fn, items, workers: int = 1, chunks_per_worker: int = 4) -> list:
     """``[fn(x) for x in items]``, on ``workers`` forked processes when there is more than one.
 
@@ -85,4 +90,4 @@ def fork_start(fn, items, workers: int = 1, chunks_per_worker: int = 4):
     return wait
 
 
-__all__ = ["fork_map", "fork_start"]
+__all__ = ["fork_map", "fork_start", "run_job"]

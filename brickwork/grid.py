@@ -286,7 +286,7 @@ def _quad_factors(eu, ev, ed, target):
     return fu, fv
 
 
-def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol, lattice=None, shell=None):
+def _refine_measured(surface, sign, thickness, nu, nv, chord_tol, lattice, shell=None):
     """Refine columns / rows until every facet lies within REFINE_TARGET x chord_tol.
 
     Each round measures the facets (:func:`facet_standoff`) and asks, per grid cell, for the
@@ -299,15 +299,12 @@ def _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tol, lattice=
     it keeps the counts it started with. So smooth surfaces are refined to the target and
     creased ones cost at most one round of trial.
 
-    ``lattice(nu, nv) -> (lu, ci, lv, ri)`` makes the lattice that is measured (default: equal
-    steps, :func:`_lattice`); on a folded surface it is the one the units get, with a line on
+    ``lattice(nu, nv) -> (lu, ci, lv, ri)`` makes the lattice that is measured, the one the
+    units get (equal steps, :func:`_lattice`); on a folded surface with a line on
     every fold (:func:`_with_creases`), measured with the folded ``shell`` as the check
     measures it (:func:`facet_standoff`), so that facets beside a fold are refined like any
     other (a fold inside a facet is what the pay test above withdraws; the units have none).
     """
-    if lattice is None:
-        def lattice(nu, nv):
-            return _lattice(u, nu) + _lattice(v, nv)
     target = REFINE_TARGET * chord_tol
     n0u, n0v = np.array(nu, dtype=int), np.array(nv, dtype=int)
     nu, nv = n0u.copy(), n0v.copy()
@@ -394,7 +391,7 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
     nv = _segments_needed(surface, sign, thickness, v, False, chord_tolerance)
     nu, nv = _twist_segments(surface, sign, thickness, u, v, nu, nv, chord_tolerance)
     cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
-    lattice = None
+    folds, shell = [None, None], None
     if len(cu) or len(cv):
         # a line on every fold that matters, none within the keep-out beside a concave one,
         # measured and refined as the units get it (the deepest offset any solid of a unit
@@ -402,25 +399,23 @@ def make_grid(surface, rows: int, columns: int, spacing: str, thickness: float, 
         from .unit.shell import Shell
 
         reach = offset_reach(thickness, chord_tolerance)
-        folds = []
-        for c, along, breaks in ((cu, True, u), (cv, False, v)):
+        for k, (c, along, breaks) in enumerate(((cu, True, u), (cv, False, v))):
             c = _significant(surface, reach, c, along) if len(c) else c
-            folds.append((breaks, c, _keep_out(surface, sign, reach, c, along)) if len(c) else None)
-
-        def lattice(nu, nv):
-            out = []
-            for counts, (breaks, fold) in zip((nu, nv), ((u, folds[0]), (v, folds[1]))):
-                vals, index = _lattice(breaks, counts)
-                if fold is not None:
-                    vals, index = _with_creases(vals, *fold)
-                out += [vals, index]
-            return tuple(out)
-
+            if len(c):
+                folds[k] = (breaks, c, _keep_out(surface, sign, reach, c, along))
         shell = Shell(surface, sign, thickness)
-    else:
-        shell = None
-    nu, nv = _refine_measured(surface, sign, thickness, u, v, nu, nv, chord_tolerance, lattice, shell)
-    lu, ci, lv, ri = lattice(nu, nv) if lattice is not None else _lattice(u, nu) + _lattice(v, nv)
+
+    def lattice(nu, nv):
+        out = []
+        for counts, breaks, fold in ((nu, u, folds[0]), (nv, v, folds[1])):
+            vals, index = _lattice(breaks, counts)
+            if fold is not None:
+                vals, index = _with_creases(vals, *fold)
+            out += [vals, index]
+        return tuple(out)
+
+    nu, nv = _refine_measured(surface, sign, thickness, nu, nv, chord_tolerance, lattice, shell)
+    lu, ci, lv, ri = lattice(nu, nv)
     return Grid(rows, columns, closed_u, u, v, lu, lv, ci, ri)
 
 

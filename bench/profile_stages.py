@@ -193,12 +193,13 @@ def install():
     builder._shared_mask = wrap_fn("float32: _shared_mask", builder._shared_mask)
     stl.write_stl = wrap_fn("write: write_stl", stl.write_stl)
     real_unit = builder._build_unit
-    real_label = builder._label_solid
-
-    def label_solid(model, row, col, pk, name):
-        with timed("label: other (gradient_norms, glue)"):
-            return real_label(model, row, col, pk, name)
-    builder._label_solid = label_solid
+    builder._label_outline = wrap_fn("label: outline (fit, cross-section)", builder._label_outline)
+    builder.engraved_block = wrap_fn("label: engraved_block (pocket + letters mesh)", builder.engraved_block)
+    # the rest of the label's and pocket's solid: frame, refinement and warp (their C++ work
+    # shows under the proxies' own rows where they are forced)
+    builder._engraved_pocket = wrap_fn("label: engraved pocket, other (frame, refine, warp)",
+                                       builder._engraved_pocket)
+    builder._label_solid = wrap_fn("label: label alone, other (frame, refine, warp)", builder._label_solid)
 
     from brickwork.model import Model
     real_body = Model.cell_body

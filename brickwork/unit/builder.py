@@ -19,7 +19,7 @@ from ..verify.solids import edge_defects
 from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, cross, signed_volume
 from .connectors import (insertion_direction, joint, joints, notch_lattice, notch_pieces, protrusion,
                          tab_root)
-from .label import fit_label
+from .label import engraved_block, fit_label
 from .void import pocket_lattice, pocket_region
 
 
@@ -90,8 +90,9 @@ def _check(m, name, what):
     return m
 
 
-def _label_solid(model, row, col, pk, name):
-    """Engraved label as a manifold warped onto the pocket floor / back face, or None."""
+def _label_outline(model, row, col, pk, name):
+    """The unit's label text as a cross-section in mm, centred on the label area (pk); or None
+    when it does not fit and the design allows unlabelled units."""
     d = model.design
     text = d.unit.label_text.format(id=name, row=row + 1, column=col + 1)   # unit.label_text (1-based)
     fitted = fit_label(text, pk.width, pk.height, d.unit.label_min_height)
@@ -109,19 +110,25 @@ def _label_solid(model, row, col, pk, name):
             f"label {text!r} does not fit on unit {name} ({why}); lower unit.label_min_height, use "
             "fewer rows/columns, or set unit.allow_unlabelled = true to leave such units unlabelled",
         )
-    polys, _ = fitted
-    depth = d.unit.label_depth
-    over = min(0.5 * (pk.t_top - pk.t_floor), max(1.0, depth))
+    polys, height = fitted
     # engraved text needs no finer outline than a hundredth of its height
-    cs = CrossSection(polys, FillRule.EvenOdd).simplify(0.01 * fitted[1])
-    solid = cs.extrude(depth + over)
+    return CrossSection(polys, FillRule.EvenOdd).simplify(0.01 * height)
+
+
+def _label_frame(model, pk):
+    """(uc, vc, sx, sy): the label's frame on the area pk. x, y in mm about the area's
+    centre (uc, vc) map to u = uc + sx x, v = vc + sy y, with the surface's speeds there.
+    Read from the back: looking against the offset direction, +u is to the right when the
+    offset follows the normal; mirrored (sx < 0) when it is flipped."""
     uc, vc = 0.5 * (pk.u0 + pk.u1), 0.5 * (pk.v0 + pk.v1)
     gu, gv = model.shell.gradient_norms(uc, vc, pk.t_floor)
-    # read from the back: looking against the offset direction, +u is to the right
-    # when the offset follows the normal; mirror when it is flipped
-    sx = float(gu) * (1.0 if model.sign > 0 else -1.0)
-    sy = float(gv)
-    t_base = pk.t_floor - depth
+    return uc, vc, float(gu) * (1.0 if model.sign > 0 else -1.0), float(gv)
+
+
+def _warped(model, row, col, frame, solid, t_base, name, what):
+    """``solid``, built flat in the label's frame (:func:`_label_frame`; z in mm above the
+    level t = t_base), refined and warped onto the unit."""
+    uc, vc, sx, sy = frame
     shell = model.shell
 
     def warp(p):
@@ -129,14 +136,40 @@ def _label_solid(model, row, col, pk, name):
         return shell.points(uc + sx * p[:, 0], vc + sy * p[:, 1], t_base + p[:, 2])
 
     # edges no longer than the cell's lattice steps (which keep the chord tolerance)
-    # first, so that the warped caps follow the curved face instead of cutting
+    # first, so that the warped faces follow the curved unit instead of cutting
     # chords under it (which would leave islands of material in the letters)
     lat = model.cell_lattice(row, col)[:, :, 1]
     step = min(np.linalg.norm(np.diff(lat, axis=0), axis=-1).mean(),
                np.linalg.norm(np.diff(lat, axis=1), axis=-1).mean())
-    solid = solid.refine_to_length(max(step, _LABEL_EDGE_MM)).warp_batch(warp)
-    # engraved volume: the glyph area times the depth below the floor (the rest is in the pocket)
-    return _check(solid, name, "label"), cs.area() * depth
+    return _check(solid.refine_to_length(max(step, _LABEL_EDGE_MM)).warp_batch(warp), name, what)
+
+
+def _label_solid(model, row, col, pk, cs, name):
+    """The label alone as a solid warped onto the back face or pocket floor (a prism of
+    the text from label_depth below pk.t_floor to above it)."""
+    depth = model.design.unit.label_depth
+    over = min(0.5 * (pk.t_top - pk.t_floor), max(1.0, depth))
+    return _warped(model, row, col, _label_frame(model, pk), cs.extrude(depth + over), pk.t_floor - depth,
+                   name, "label")
+
+
+def _engraved_pocket(model, row, col, pk, cs, name):
+    """The pocket with the label engraved in its floor, as one solid built directly
+    (label.engraved_block) in the label's frame and warped onto the unit; or None where
+    the pocket box does not hold the text with room to spare (then the two are cut apart)."""
+    depth = model.design.unit.label_depth
+    frame = uc, vc, sx, sy = _label_frame(model, pk)
+    xs = sorted(((pk.u0 - uc) / sx, (pk.u1 - uc) / sx))
+    ys = ((pk.v0 - vc) / sy, (pk.v1 - vc) / sy)
+    rings = cs.to_polygons()
+    lo = np.min([r.min(0) for r in rings], axis=0)
+    hi = np.max([r.max(0) for r in rings], axis=0)
+    margin = 1e-3 * min(xs[1] - xs[0], ys[1] - ys[0])
+    if lo[0] < xs[0] + margin or lo[1] < ys[0] + margin or hi[0] > xs[1] - margin or hi[1] > ys[1] - margin:
+        return None
+    v, f = engraved_block(rings, (xs[0], ys[0], xs[1], ys[1]), depth, pk.t_top - pk.t_floor)
+    solid = _manifold(v, f, name, "pocket with the label")
+    return _warped(model, row, col, frame, solid, pk.t_floor - depth, name, "pocket with the label")
 
 
 def _label_area_folds(model, pk) -> bool:
@@ -306,20 +339,28 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
     else:
         subs += pieces
     pk = pocket_region(model, row, col, has, d.unit.void)
+    cs = _label_outline(model, row, col, pk, name) if d.unit.label == "back" else None
+    labelled = cs is not None
+    # engraved volume: the glyph area times the depth below the floor (the rest is in the pocket)
+    label_volume = cs.area() * d.unit.label_depth if labelled else 0.0
     void_volume = 0.0
+    label_alone = labelled      # cut as a solid of its own, unless engraved in the pocket's floor
     if d.unit.void:
         lat = pocket_lattice(model, row, col, pk)
-        pv, pf, _ = block_mesh(lat[:, :, [0, 2]])
-        subs.append(_manifold(pv, pf, name, "pocket"))
         void_volume = signed_volume(*block_mesh(lat[:, :, [0, 1]])[:2])
-    labelled = False
-    label_volume = 0.0
-    if d.unit.label == "back":
-        lab = _label_solid(model, row, col, pk, name)
-        if lab is not None:
-            subs.append(lab[0])
-            label_volume = lab[1]
-            labelled = True
+        # pocket and label in one solid where the pocket is one smooth box (on a folded
+        # surface its lattice follows the folds: cut apart)
+        joined = None
+        if labelled and not (model.shell.creases[0].size or model.shell.creases[1].size):
+            joined = _engraved_pocket(model, row, col, pk, cs, name)
+        if joined is not None:
+            subs.append(joined)
+            label_alone = False
+        else:
+            pv, pf, _ = block_mesh(lat[:, :, [0, 2]])
+            subs.append(_manifold(pv, pf, name, "pocket"))
+    if label_alone:
+        subs.append(_label_solid(model, row, col, pk, cs, name))
     if subs:
         solid = Manifold.batch_boolean([solid] + subs, OpType.Subtract)
     solid = _check(solid, name, "the booleans")

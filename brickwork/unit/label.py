@@ -85,3 +85,57 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     if turned > along:
         out = [np.stack([-q[:, 1], q[:, 0]], axis=1) for q in out]
     return [np.ascontiguousarray(q) for q in out], scale * th
+
+
+def engraved_block(rings, box, depth: float, height: float):
+    """Closed mesh of a block with text engraved into its floor, built directly (no boolean).
+
+    The block is ``box`` = (x0, y0, x1, y1) from z = ``depth`` (its floor) to
+    ``depth + height``; the text's outline ``rings`` (counter-clockwise outer
+    contours and clockwise holes, as :meth:`manifold3d.CrossSection.to_polygons`
+    gives them; strictly inside the box) runs from the floor down to z = 0. Cut
+    from a unit, it is the pocket and the label in one: the letters' walls meet the
+    floor exactly, where a label solid crossing the pocket floor would leave the
+    boolean to find (and triangulate) every crossing.
+
+    Returns (vertices (n, 3), triangles (m, 3)), outward-facing.
+    """
+    from manifold3d import triangulate
+
+    rings = [np.asarray(r, dtype=np.float64) for r in rings]
+    sizes = [len(r) for r in rings]
+    n = sum(sizes)
+    g = np.concatenate(rings)                                   # (n, 2)
+    x0, y0, x1, y1 = box
+    rect = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+    top = depth + height
+    verts = np.concatenate([
+        np.column_stack([g, np.zeros(n)]),                      # letters' bottoms: 0 .. n-1
+        np.column_stack([g, np.full(n, depth)]),                # letters on the floor: n .. 2n-1
+        np.column_stack([rect, np.full(4, depth)]),             # floor corners: 2n .. 2n+3
+        np.column_stack([rect, np.full(4, top)]),               # top corners: 2n+4 .. 2n+7
+    ])
+    # each ring's edges i -> next(i); the solid lies to the left of every edge
+    starts = np.cumsum([0] + sizes[:-1])
+    i = np.arange(n)
+    nxt = i + 1
+    for s, k in zip(starts, sizes):
+        nxt[s + k - 1] = s
+    tris = [triangulate(rings)[:, ::-1]]                       # letters' bottoms, facing -z
+    tris += [np.column_stack([i, nxt, nxt + n]), np.column_stack([i, nxt + n, i + n])]   # letters' walls
+    # the floor: the box with the letters as holes (rings reversed), facing -z
+    holes = [r[::-1] for r in rings]
+    floor = triangulate([rect] + holes)
+    # polygon point k of triangulate's numbering -> vertex: the rectangle, then each
+    # reversed ring, whose point j is the ring's point (k - 1 - j)
+    index = np.empty(4 + n, dtype=np.int64)
+    index[:4] = 2 * n + np.arange(4)
+    for s, k in zip(starts, sizes):
+        index[4 + s:4 + s + k] = n + s + (k - 1 - np.arange(k))
+    tris.append(index[floor][:, ::-1])
+    c = 2 * n + np.arange(4)
+    cn = np.roll(c, -1)
+    tris += [np.column_stack([c, cn, cn + 4]), np.column_stack([c, cn + 4, c + 4])]     # box walls
+    t = c + 4
+    tris.append(np.array([[t[0], t[1], t[2]], [t[0], t[2], t[3]]]))                   # box top, +z
+    return verts, np.concatenate(tris).astype(np.int64)

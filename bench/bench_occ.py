@@ -134,7 +134,7 @@ def export_unit(model, row, col) -> dict:
 
     spec["label"] = {
         "text": text, "height": float(height), "turned": bool(ext[0] < ext[1]),
-        "base": base.tolist(), "normal": normal.tolist(), "length": depth + over,
+        "base": base.tolist(), "normal": normal.tolist(), "length": depth + over, "depth": depth,
         "font_path": str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans-Bold.ttf"),
     }
     if abs(abs(normal[1]) - 1) > 1e-9:
@@ -169,14 +169,15 @@ def bench_brickwork(model, row, col, n, out):
 
 def bench_boxes(spec, n, out):
     """brickwork's solid pipeline on the pieces build123d is given (like for like): manifold3d
-    boxes, body + tabs - notches - pocket - brickwork's label (its glyph outlines, simplified
-    and extruded as builder._label_solid does, placed on the flat back), float32 STL.
-    None of the unit's geometry (joints, sections, pocket region) is derived here; on a
-    flat wall the builder's own pieces are these boxes (export_unit checks it)."""
-    from manifold3d import CrossSection, FillRule, Manifold, OpType
+    boxes, body + tabs - notches - the pocket box with brickwork's label engraved in its
+    floor (its glyph outlines, simplified as builder._label_outline does, in one solid built
+    by label.engraved_block as builder._engraved_pocket does, placed on the flat back),
+    float32 STL. None of the unit's geometry (joints, sections, pocket region) is derived
+    here; on a flat wall the builder's own pieces are these boxes (export_unit checks it)."""
+    from manifold3d import CrossSection, FillRule, Manifold, Mesh64, OpType
 
     from brickwork.export.stl import write_stl
-    from brickwork.unit.label import text_outline
+    from brickwork.unit.label import engraved_block, text_outline
 
     def box(lo, hi):
         lo, hi = np.asarray(lo), np.asarray(hi)
@@ -186,7 +187,14 @@ def bench_boxes(spec, n, out):
     z = np.asarray(lab["normal"], float)
     x = np.array([1.0, 0.0, 0.0])
     y = np.cross(z, x)
-    place = np.column_stack([x, y, z, np.asarray(lab["base"], float)])   # 3 x 4: text plane -> world
+    base = np.asarray(lab["base"], float)
+    place = np.column_stack([x, y, z, base])   # 3 x 4: text plane -> world
+    # the pocket box in the text plane's coordinates: its floor at z = depth above the base
+    plo, phi = spec["pocket"]
+    corners = np.array([[a, b, c] for a in (plo[0], phi[0]) for b in (plo[1], phi[1]) for c in (plo[2], phi[2])])
+    local = (corners - base) @ np.column_stack([x, y, z])
+    lo, hi = local.min(0), local.max(0)
+    depth = lab["depth"]
     times, solid = [], None
     for i in range(n):
         t0 = time.perf_counter()
@@ -195,9 +203,11 @@ def bench_boxes(spec, n, out):
         polys = [(p - ((x0 + x1) / 2, (y0 + y1) / 2)) * k for p in polys]
         if lab["turned"]:
             polys = [np.stack([-q[:, 1], q[:, 0]], axis=1) for q in polys]
-        text = CrossSection(polys, FillRule.EvenOdd).simplify(0.01 * lab["height"]).extrude(lab["length"])
+        rings = CrossSection(polys, FillRule.EvenOdd).simplify(0.01 * lab["height"]).to_polygons()
+        v, f = engraved_block(rings, (lo[0], lo[1], hi[0], hi[1]), depth, hi[2] - depth)
+        pocket = Manifold(Mesh64(vert_properties=v, tri_verts=f.astype(np.uint64))).transform(place)
         body = Manifold.batch_boolean([box(*spec["cell"])] + [box(*t) for t in spec["tabs"]], OpType.Add)
-        tools = [box(*nb) for nb in spec["notches"]] + [box(*spec["pocket"]), text.transform(place)]
+        tools = [box(*nb) for nb in spec["notches"]] + [pocket]
         solid = Manifold.batch_boolean([body] + tools, OpType.Subtract)
         m = solid.to_mesh()
         write_stl(out / f"bx-{i % 2}.stl", np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts))

@@ -125,23 +125,33 @@ def _label_frame(model, pk):
     return uc, vc, float(gu) * (1.0 if model.sign > 0 else -1.0), float(gv)
 
 
-def _warped(model, row, col, frame, solid, t_base, name, what):
-    """``solid``, built flat in the label's frame (:func:`_label_frame`; z in mm above the
-    level t = t_base), refined and warped onto the unit."""
+def _label_warp(model, frame, t_base):
+    """The map from the label's frame (:func:`_label_frame`; z in mm above the level
+    t = t_base) onto the unit: (n, 3) -> (n, 3)."""
     uc, vc, sx, sy = frame
     shell = model.shell
 
     def warp(p):
         p = np.asarray(p)
         return shell.points(uc + sx * p[:, 0], vc + sy * p[:, 1], t_base + p[:, 2])
+    return warp
 
-    # edges no longer than the cell's lattice steps (which keep the chord tolerance)
-    # first, so that the warped faces follow the curved unit instead of cutting
-    # chords under it (which would leave islands of material in the letters)
+
+def _label_edge(model, row, col) -> float:
+    """Longest edge (mm) a solid in the label's frame may keep when it is warped onto the
+    unit: the cell's lattice steps (which keep the chord tolerance), so that the warped
+    faces follow the curved unit instead of cutting chords under it (which would leave
+    islands of material in the letters)."""
     lat = model.cell_lattice(row, col)[:, :, 1]
     step = min(np.linalg.norm(np.diff(lat, axis=0), axis=-1).mean(),
                np.linalg.norm(np.diff(lat, axis=1), axis=-1).mean())
-    return _check(solid.refine_to_length(max(step, _LABEL_EDGE_MM)).warp_batch(warp), name, what)
+    return max(step, _LABEL_EDGE_MM)
+
+
+def _warped(model, row, col, frame, solid, t_base, name, what):
+    """``solid`` (a manifold built flat in the label's frame), refined and warped onto the unit."""
+    warp = _label_warp(model, frame, t_base)
+    return _check(solid.refine_to_length(_label_edge(model, row, col)).warp_batch(warp), name, what)
 
 
 def _label_solid(model, row, col, pk, cs, name):
@@ -168,6 +178,12 @@ def _engraved_pocket(model, row, col, pk, cs, name):
     if lo[0] < xs[0] + margin or lo[1] < ys[0] + margin or hi[0] > xs[1] - margin or hi[1] > ys[1] - margin:
         return None
     v, f = engraved_block(rings, (xs[0], ys[0], xs[1], ys[1]), depth, pk.t_top - pk.t_floor)
+    edge = _label_edge(model, row, col)
+    e = v[f] - v[np.roll(f, 1, axis=1)]
+    if np.einsum("...i,...i->...", e, e).max() <= edge * edge:
+        # short enough as it is (small pockets, flat or gently curved units): its vertices
+        # warped before it becomes a solid, instead of refining and warping the solid
+        return _manifold(_label_warp(model, frame, pk.t_floor - depth)(v), f, name, "pocket with the label")
     solid = _manifold(v, f, name, "pocket with the label")
     return _warped(model, row, col, frame, solid, pk.t_floor - depth, name, "pocket with the label")
 

@@ -34,6 +34,7 @@ tolerance.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -169,15 +170,14 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
     top = lat[:, -1].reshape(-1, 3).mean(0)
     d = _unit(bottom - top)
     v, f, tags = model.cell_body(row, col)
-    normals = _triangle_normals(v, f)
     me = (row, col)
-    constraints = []
+    constraints = []        # the triangles of the faces toward placed neighbours
     for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN)):
         nb = model.neighbour(row, col, side)
         if nb is not None and nb != me and placed_before(model, nb, me):
-            constraints.append(normals[tags == tag])
+            constraints.append(f[tags == tag])
     if constraints:
-        nrm = np.concatenate(constraints)
+        nrm = _triangle_normals(v, np.concatenate(constraints))
         # a margin of 1e-5 rad: the faces part faster than float32 rounding of the
         # written files (~1e-7) can tilt them back into each other
         margin = 1e-5
@@ -240,29 +240,32 @@ def _grown(tab, tol, planes=None):
     sections move within their section's plane, so the grown sections stay planar.
     """
     ea = _along(tab)                                    # along the edge
-    eb = np.broadcast_to(tab[:, 1:2] - tab[:, 0:1], tab.shape)   # root -> end
-    et = np.broadcast_to(tab[:, :, 1:2] - tab[:, :, 0:1], tab.shape)  # t0 -> t1
-
-    def normal(x, y, ref):
-        n = cross(x, y)
-        n /= np.linalg.norm(n, axis=-1, keepdims=True)
-        return n * np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
-
-    na_ = normal(eb, et, ea)   # outward at the last section (minus at the first)
-    nb_ = normal(ea, et, eb)   # outward at the end
-    nt_ = normal(ea, eb, et)   # outward at t1 (minus at t0)
-    A = tab.shape[0]
-    sa = np.zeros(A); sa[0], sa[-1] = -1.0, 1.0
-    inner = ea / np.linalg.norm(ea, axis=-1, keepdims=True) if planes is None else \
-        np.broadcast_to(planes[:, None, None, :], tab.shape)
-    rows_a = np.where((sa != 0)[:, None, None, None], na_ * sa[:, None, None, None], inner)
-    rhs_a = np.broadcast_to(np.where(sa != 0, tol, 0.0)[:, None, None], tab.shape[:3])
-    rows_b = nb_
-    rhs_b = np.broadcast_to(np.array([0.0, tol])[None, :, None], tab.shape[:3])
-    rows_t = nt_ * np.array([-1.0, 1.0])[None, None, :, None]
-    rhs_t = np.full(tab.shape[:3], tol)
-    M = np.stack([rows_a, rows_b, rows_t], axis=-2)          # (..., 3, 3)
-    rhs = np.stack([rhs_a, rhs_b, rhs_t], axis=-1)[..., None].copy()
+    eb = tab[:, 1:2] - tab[:, 0:1]                      # root -> end
+    et = tab[:, :, 1:2] - tab[:, :, 0:1]                # t0 -> t1
+    # the mean normals of the three kinds of face at every vertex, in one go (a tab has
+    # a few dozen vertices: numpy's per-call cost, not the arithmetic, is the price)
+    x, y, ref = np.empty((3, 3) + tab.shape)
+    x[0], y[0], ref[0] = eb, et, ea     # the a faces: outward at the last section (minus at the first)
+    x[1], y[1], ref[1] = ea, et, eb     # the end face: outward at the end
+    x[2], y[2], ref[2] = ea, eb, et     # the t faces: outward at t1 (minus at t0)
+    n = cross(x, y)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    n *= np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
+    # one 3 x 3 system per vertex: row 0 the a face (at the end sections; inside, the
+    # direction the vertex may not move along), row 1 the end face, row 2 the t face
+    M = np.empty(tab.shape[:3] + (3, 3))
+    if planes is None:
+        M[1:-1, ..., 0, :] = ea[1:-1] / np.linalg.norm(ea[1:-1], axis=-1, keepdims=True)
+    else:
+        M[1:-1, ..., 0, :] = planes[1:-1, None, None, :]
+    M[0, ..., 0, :] = -n[0, 0]
+    M[-1, ..., 0, :] = n[0, -1]
+    M[..., 1, :] = n[1]
+    M[:, :, 0, 2, :] = -n[2, :, :, 0]
+    M[:, :, 1, 2, :] = n[2, :, :, 1]
+    rhs = np.full(tab.shape[:3] + (3, 1), tol)
+    rhs[1:-1, ..., 0, 0] = 0.0          # inner sections: no a face to clear
+    rhs[:, 0, :, 1, 0] = 0.0            # the root stays on the root face
     # On twisted faces the triangles around a vertex tilt away from the mean
     # plane used above (by 10 degrees and more on strongly twisted walls), and
     # a corner vertex's offset, which runs partly along the face, then comes
@@ -273,20 +276,41 @@ def _grown(tab, tol, planes=None):
     # slabs instead, see notch_pieces.)
     delta = np.linalg.solve(M, rhs)[..., 0]
     if planes is not None:
-        cands = _face_candidates(tab, M)
+        end, sides = _face_candidates(tab, M)
         for _ in range(3):
+            # how far each vertex falls short of tol from its face's triangles (0 where it
+            # clears them all; fmin skips the NaN of quads that do not exist)
+            short_end = np.fmax(tol - np.fmin.reduce(np.einsum("...ki,...i->...k", end, delta[:, 1]), axis=-1), 0.0)
+            short_t = np.fmax(tol - np.fmin.reduce(np.einsum("...ki,...i->...k", sides, delta), axis=-1), 0.0)
             grew = False
-            for k, normals, mask in cands:
-                dots = np.einsum("...ki,...i->...k", normals, delta)
-                least = np.min(np.where(np.isnan(dots), np.inf, dots), axis=-1)
-                short = np.where(mask & np.isfinite(least), tol - least, 0.0)
-                if short.max() > 1e-6 * tol:
-                    rhs[..., k, 0] += np.maximum(short, 0.0)
-                    grew = True
+            if short_end.max() > 1e-6 * tol:
+                rhs[:, 1, :, 1, 0] += short_end
+                grew = True
+            if short_t.max() > 1e-6 * tol:
+                rhs[..., 2, 0] += short_t
+                grew = True
             if not grew:
                 break
             delta = np.linalg.solve(M, rhs)[..., 0]
     return tab + delta
+
+
+def _corner_index(P: int, Q: int):
+    """Indices into a structured face (P, Q) padded by one point on every side: for each
+    point and each of the 12 triangles of :func:`_corner_normals`, the far ends of its two
+    edges from the point, ((2, P, Q, 12), (2, P, Q, 12)) as (row, column) index arrays."""
+    p, q = np.meshgrid(np.arange(1, P + 1), np.arange(1, Q + 1), indexing="ij")
+    xs, ys = [], []
+    for sp in (-1, 1):
+        for sq in (-1, 1):
+            e1, e2, dg = (p + sp, q), (p, q + sq), (p + sp, q + sq)
+            xs += [e1, e1, dg]
+            ys += [e2, dg, e2]
+    return (np.stack([np.stack([e[0] for e in xs], -1), np.stack([e[1] for e in xs], -1)]),
+            np.stack([np.stack([e[0] for e in ys], -1), np.stack([e[1] for e in ys], -1)]))
+
+
+_CORNER_INDEX: dict = {}
 
 
 def _corner_normals(F: np.ndarray) -> np.ndarray:
@@ -298,39 +322,31 @@ def _corner_normals(F: np.ndarray) -> np.ndarray:
     P, Q, _ = F.shape[-3:]
     G = np.full(F.shape[:-3] + (P + 2, Q + 2, 3), np.nan)
     G[..., 1:-1, 1:-1, :] = F
-    xs, ys = [], []
-    for sp in (-1, 1):
-        for sq in (-1, 1):
-            e1 = G[..., 1 + sp:P + 1 + sp, 1:-1, :] - F
-            e2 = G[..., 1:-1, 1 + sq:Q + 1 + sq, :] - F
-            dg = G[..., 1 + sp:P + 1 + sp, 1 + sq:Q + 1 + sq, :] - F
-            xs += [e1, e1, dg]
-            ys += [e2, dg, e2]
-    n = cross(np.stack(xs, axis=-2), np.stack(ys, axis=-2))
+    index = _CORNER_INDEX.get((P, Q))
+    if index is None:
+        index = _CORNER_INDEX[P, Q] = _corner_index(P, Q)
+    (xp, xq), (yp, yq) = index
+    at = F[..., None, :]
+    n = cross(G[..., xp, xq, :] - at, G[..., yp, yq, :] - at)
     with np.errstate(invalid="ignore", divide="ignore"):
         return n / np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
 
 
 def _face_candidates(tab: np.ndarray, M: np.ndarray):
-    """For the rows k of :func:`_grown`'s system ``M`` that grow a face of a planar
-    joint's tab, ``(k, normals, mask)``: the normals of that face's triangles around
-    each vertex, (A, 2, 2, 12, 3), oriented like the row's mean outward normal
-    ``M[..., k, :]``, and the vertices where that face is grown (row 1, the end face:
-    the end level; row 2, the thickness faces: all). Row 0 has none: the end faces of
-    a planar joint lie in their (flat) section planes."""
-    faces = _corner_normals(np.stack([tab[:, 1], tab[:, :, 0], tab[:, :, 1]]))    # one call, three faces
-    cb = np.full(tab.shape[:3] + (12, 3), np.nan)
-    cb[:, 1] = faces[0]
-    ct = np.full_like(cb, np.nan)
-    for k in (0, 1):
-        ct[:, :, k] = faces[1 + k]
-    mb = np.zeros(tab.shape[:3], bool)
-    mb[:, 1] = True
-    out = []
-    for k, c, mask in ((1, cb, mb), (2, ct, np.ones(tab.shape[:3], bool))):
-        sgn = np.sign(np.einsum("...ki,...i->...k", c, M[..., k, :]))
-        out.append((k, c * sgn[..., None], mask))
-    return out
+    """The normals of the triangles around each vertex of the faces that :func:`_grown`
+    grows on a planar joint's tab, oriented like the mean outward normal of the
+    vertex's row of the system ``M``: (end face, (A, 2, 12, 3) over a x t at the end
+    level; row 1), (thickness faces, (A, 2, 2, 12, 3) over a x b x t; row 2). Row 0 has
+    none: the end faces of a planar joint lie in their (flat) section planes."""
+    F = np.empty((3,) + tab.shape[:2] + (3,))
+    F[0] = tab[:, 1]                    # the end face, (a, t)
+    F[1:] = tab.transpose(2, 0, 1, 3)   # the t0 and t1 faces, (a, b)
+    faces = _corner_normals(F)                                     # one call, three faces
+    end = faces[0]
+    sides = faces[1:].transpose(1, 2, 0, 3, 4)                     # (t, a, b) -> (a, b, t)
+    end = end * np.sign(np.einsum("...ki,...i->...k", end, M[:, 1, :, 1, :]))[..., None]
+    sides = sides * np.sign(np.einsum("...ki,...i->...k", sides, M[..., 2, :]))[..., None]
+    return end, sides
 
 
 def joint(model, side: str, row: int, col: int) -> Joint:
@@ -374,12 +390,14 @@ def _evaluate(model, kind: str, requests: list) -> list:
     """One evaluation of ``kind`` for several requests of arrays (each request's arrays
     broadcast together), split back per request: "frame" -> (S, N) at (u, v);
     "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" -> X(u, v, t)."""
-    shapes, flat = [], []
-    for arrays in requests:
-        arrays = np.broadcast_arrays(*(np.asarray(a, float) for a in arrays))
-        shapes.append(arrays[0].shape)
-        flat.append([a.ravel() for a in arrays])
-    cols = [np.concatenate(c) if len(flat) > 1 else c[0] for c in zip(*flat)]
+    shapes = [np.broadcast_shapes(*(np.shape(a) for a in arrays)) for arrays in requests]
+    sizes = [math.prod(shape) for shape in shapes]
+    cols = np.empty((len(requests[0]), sum(sizes)))     # one row per argument, requests in turn
+    at = 0
+    for arrays, shape, k in zip(requests, shapes, sizes):
+        for col, a in zip(cols, arrays):
+            col[at:at + k].reshape(shape)[...] = a
+        at += k
     if kind == "frame":
         s, _, _, n = model.surface.frame(*cols)
         out = (s, n)
@@ -388,8 +406,7 @@ def _evaluate(model, kind: str, requests: list) -> list:
     else:
         out = (model.shell.points(*cols),)
     results, at = [], 0
-    for shape in shapes:
-        k = int(np.prod(shape, dtype=np.int64))
+    for shape, k in zip(shapes, sizes):
         part = tuple(o[at:at + k].reshape(shape + o.shape[1:]) for o in out)
         results.append(part if kind != "points" else part[0])
         at += k
@@ -421,12 +438,17 @@ def _joint_steps(model, side: str, row: int, col: int):
 
     # middle `span` of the edge by arc length, at mid-thickness; one surface
     # evaluation serves the arc length and the sag of the tab's two edges
+    # (the requests' arrays broadcast together: bk, a scalar, stands for the whole edge)
     a_s = np.linspace(a_lo, a_hi, 65)
-    u, v = uv(a_s, np.full_like(a_s, bk))
+    u, v = uv(a_s, bk)
     sf, nf = yield ("frame", u, v)
     sign = model.sign
     mid = sf + (sign * 0.5 * T) * nf
-    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mid, axis=0), axis=1))])
+    step = mid[1:] - mid[:-1]
+    seg = np.linalg.norm(step, axis=1)
+    cum = np.empty(len(a_s))
+    cum[0] = 0.0
+    np.cumsum(seg, out=cum[1:])
     f0, f1 = 0.5 * (1 - conn.span), 0.5 * (1 + conn.span)
     a0, a1 = np.interp([f0 * cum[-1] + h, f1 * cum[-1] - h], cum, a_s)
 
@@ -441,8 +463,7 @@ def _joint_steps(model, side: str, row: int, col: int):
         sweep = insertion_direction(model, *receiver)
     else:
         sweep = -insertion_direction(model, *owner)
-    tangent = np.diff(mid, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    tangent = step / seg[:, None]
     across = np.abs(tangent @ sweep).max() <= _PLANAR_MAX_COS
     fine = max(0.02 * tol, 1e-3)
     target = max(fine, 0.25 * model.design.unit.chord_tolerance) if across else fine
@@ -460,7 +481,7 @@ def _joint_steps(model, side: str, row: int, col: int):
     acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
 
     def tab_lattice(target):
-        na = int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS))
+        na = int(min(max(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1), MAX_SECTIONS))
         tab = yield from sections(na)
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
@@ -471,28 +492,26 @@ def _joint_steps(model, side: str, row: int, col: int):
         return tab
 
     def sections(na):
-        a = np.linspace(a0, a1, na + 1)
-        A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
-        u, v = uv(A, np.full_like(A, bk))
-        gu, gv = yield ("gradient_norms", u, v, Tt)
+        a = np.linspace(a0, a1, na + 1)[:, None]       # against tt: (na+1, 2)
+        u, v = uv(a, bk)
+        gu, gv = yield ("gradient_norms", u, v, tt)
         gb = gu if side == "right" else gv
-        b_end = bk + (p - h) * gb
-        b_root = bk - (r + h) * gb      # r into the owner past its set-back side
-        # across-edge lattice: root and end only; no lattice line on the interface,
-        # where it would nearly coincide with the body's facets and leave slivers
-        bl = np.stack([b_root, b_end], axis=1)  # (na+1, 2, 2)
-        Aa = np.broadcast_to(A[:, None, :], bl.shape)
-        Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
-        u, v = uv(Aa, bl)
-        return (yield ("points", u, v, Tb))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
+        # across-edge lattice: root (r into the owner past its set-back side) and end only;
+        # no lattice line on the interface, where it would nearly coincide with the body's
+        # facets and leave slivers
+        bl = bk + np.array([-(r + h), p - h])[:, None] * gb[:, None, :]   # (na+1, 2, 2)
+        u, v = uv(a[:, None], bl)
+        return (yield ("points", u, v, tt))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
     tab = yield from tab_lattice(target)
-    planes = _section_planes(tab, sweep)
+    centre = tab.mean(axis=(1, 2))                  # (A, 3) section centres
+    planes = _section_planes(tab, centre, sweep)
     if target > fine and planes is None:      # not planar after all: dense sections
         tab = yield from tab_lattice(fine)
-        planes = _section_planes(tab, sweep)
+        centre = tab.mean(axis=(1, 2))
+        planes = _section_planes(tab, centre, sweep)
     if planes is not None:
-        tab = _onto_planes(tab, planes)
+        tab = _onto_planes(tab, centre, planes)
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
@@ -512,45 +531,47 @@ _MAX_TWIST = 0.2
 
 def _twist(tab) -> float:
     """Largest departure from planar (mm) of the quads of a tab's end and thickness faces."""
-    quads = [np.stack([tab[:-1, 1, 0], tab[1:, 1, 0], tab[1:, 1, 1], tab[:-1, 1, 1]], axis=1)]
-    for k in (0, 1):
-        quads.append(np.stack([tab[:-1, 0, k], tab[1:, 0, k], tab[1:, 1, k], tab[:-1, 1, k]], axis=1))
-    q = np.concatenate(quads)
-    n = cross(q[:, 2] - q[:, 0], q[:, 3] - q[:, 1])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    return float(np.abs(np.einsum("ij,ij->i", q[:, 1] - q[:, 0], n)).max())
+    # corners 0-3 of each section interval's quads, as (b, t) of the section before (lo)
+    # and after (hi): the end face, (1, 0) (1, 0) (1, 1) (1, 1); the t faces, (0, t) (0, t)
+    # (1, t) (1, t); flattened b * 2 + t
+    lo, hi = tab[:-1].reshape(-1, 4, 3), tab[1:].reshape(-1, 4, 3)
+    q0, q1, q2, q3 = lo[:, [2, 0, 1]], hi[:, [2, 0, 1]], hi[:, [3, 2, 3]], lo[:, [3, 2, 3]]
+    n = cross(q2 - q0, q3 - q1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return float(np.abs(np.einsum("...i,...i->...", q1 - q0, n)).max())
 
 
-def _section_planes(tab, sweep):
+def _section_planes(tab, centre, sweep):
     """Normals of section planes containing ``sweep``, one per section, or None.
 
-    Section i's plane passes through the centre of the section and contains
-    the sweep direction and the section's thickness direction; its normal is
-    oriented along the edge. When the sweep runs too close to the edge (a tab
+    Section i's plane passes through the centre of the section (``centre``, (A, 3))
+    and contains the sweep direction and the section's thickness direction; its
+    normal is oriented along the edge. When the sweep runs too close to the edge (a tab
     sliding in lengthwise), there are no such planes across the tab: None.
     """
-    edge = _along(tab.mean(axis=(1, 2)))                          # (A, 3)
+    edge = _along(centre)                                          # (A, 3)
     edge /= np.linalg.norm(edge, axis=1, keepdims=True)
     if np.abs(edge @ sweep).max() > _PLANAR_MAX_COS:
         return None
     thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)             # (A, 3)
     m = cross(sweep, thick)
     m /= np.linalg.norm(m, axis=1, keepdims=True)
-    m *= np.sign(np.einsum("ij,ij->i", m, edge))[:, None]
-    if np.einsum("ij,ij->i", m, edge).min() < 0.5:
+    cos = np.einsum("ij,ij->i", m, edge)
+    m *= np.sign(cos)[:, None]
+    if np.abs(cos).min() < 0.5:         # (the oriented normals' cosines, exactly)
         return None
     return m
 
 
-def _onto_planes(tab, planes):
-    """Move every tab vertex along the edge onto its section's plane.
+def _onto_planes(tab, centre, planes):
+    """Move every tab vertex along the edge onto its section's plane (through the
+    section's ``centre``).
 
     The step is along the lattice's edge direction (so the vertex stays on
     the tab's faces to first order), then the vertex is snapped exactly onto
     the plane; the departure from the curved faces is of second order in the
     step, far below the chord tolerance for the small tilts involved.
     """
-    centre = tab.mean(axis=(1, 2))                                 # (A, 3)
     along = _along(tab)                                            # (A, 2, 2, 3)
     m = planes[:, None, None, :]
     off = np.einsum("...i,...i->...", tab - centre[:, None, None, :], m)

@@ -139,7 +139,7 @@ def _along(x: np.ndarray) -> np.ndarray:
 
 
 def _unit(v):
-    n = np.linalg.norm(v)
+    n = math.sqrt(v.dot(v))         # np.linalg.norm(v), without its generic set-up
     return v / n if n > 0 else v
 
 
@@ -390,7 +390,7 @@ def _evaluate(model, kind: str, requests: list) -> list:
     """One evaluation of ``kind`` for several requests of arrays (each request's arrays
     broadcast together), split back per request: "frame" -> (S, N) at (u, v);
     "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" -> X(u, v, t)."""
-    shapes = [np.broadcast_shapes(*(np.shape(a) for a in arrays)) for arrays in requests]
+    shapes = [np.broadcast(*arrays).shape for arrays in requests]
     sizes = [math.prod(shape) for shape in shapes]
     cols = np.empty((len(requests[0]), sum(sizes)))     # one row per argument, requests in turn
     at = 0

@@ -357,11 +357,12 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 def joints(model, keys) -> list:
     """The joints ``keys`` = [(side, row, col), ...], computed together; cached per model.
 
-    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations one
-    at a time; the requests of all the joints under way are evaluated in one call per kind
-    (the per-call cost of numpy and scipy, not the arithmetic, is most of a joint's time
-    on a tab's few dozen points). Every evaluation is per point, so a joint is the same
-    bit for bit whichever joints it is computed with.
+    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations (and
+    the twist of its tab) one at a time; the requests of all the joints under way are
+    evaluated in one call per kind (the per-call cost of numpy and scipy, not the
+    arithmetic, is most of a joint's time on a tab's few dozen points). Every evaluation
+    is per point (per quad), so a joint is the same bit for bit whichever joints it is
+    computed with.
     """
     cache = model.__dict__.setdefault("_joints", {})
     gens, pending = {}, {}
@@ -383,25 +384,34 @@ def joints(model, keys) -> list:
     return [cache[k] for k in keys]
 
 
-_EVALUATIONS = ("frame", "gradient_norms", "points")
+_EVALUATIONS = ("edge", "gradient_norms", "points", "twist")
 
 
-def _evaluate(model, kind: str, requests: list) -> list:
-    """One evaluation of ``kind`` for several requests of arrays (each request's arrays
-    broadcast together), split back per request: "frame" -> (S, N) at (u, v);
-    "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" -> X(u, v, t)."""
+def _columns(requests: list):
+    """The arrays of several requests (each request's arrays broadcast together) in one
+    row per argument, request after request: (columns, shapes, sizes)."""
     shapes = [np.broadcast(*arrays).shape for arrays in requests]
     sizes = [math.prod(shape) for shape in shapes]
-    cols = np.empty((len(requests[0]), sum(sizes)))     # one row per argument, requests in turn
+    cols = np.empty((len(requests[0]), sum(sizes)))
     at = 0
     for arrays, shape, k in zip(requests, shapes, sizes):
         for col, a in zip(cols, arrays):
             col[at:at + k].reshape(shape)[...] = a
         at += k
-    if kind == "frame":
-        s, _, _, n = model.surface.frame(*cols)
-        out = (s, n)
-    elif kind == "gradient_norms":
+    return cols, shapes, sizes
+
+
+def _evaluate(model, kind: str, requests: list) -> list:
+    """One evaluation of ``kind`` for several requests, split back per request: "edge" ->
+    :func:`_edges`; "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" ->
+    X(u, v, t) (each request's arrays broadcast together); "twist" -> the tab's departure
+    from planar, :func:`_twists`."""
+    if kind == "twist":
+        return _twists([tab for tab, in requests])
+    if kind == "edge":
+        return _edges(model, requests)
+    cols, shapes, sizes = _columns(requests)
+    if kind == "gradient_norms":
         out = model.shell.gradient_norms(*cols)
     else:
         out = (model.shell.points(*cols),)
@@ -413,15 +423,67 @@ def _evaluate(model, kind: str, requests: list) -> list:
     return results
 
 
+def _depths(model):
+    """(h, t0, t1): half the joint gap, and the tab's thickness faces (mm from the design surface)."""
+    T = model.thickness
+    h = 0.5 * joint_gap(model)
+    depth = model.design.connectors.depth
+    return h, 0.5 * (1.0 - depth) * T + h, 0.5 * (1.0 + depth) * T - h
+
+
+_SAMPLES = 65       # samples along an edge, for its arc length and sag
+
+
+def _edges(model, requests: list) -> list:
+    """For the edges of several joints, each sampled at _SAMPLES points (u, v) of its
+    parameter ``a_s`` (from ``a_lo`` to ``a_hi``): (a0, a1, tangent, sag) per edge.
+
+    [a0, a1] is the middle ``span`` of the edge by arc length at mid-thickness, less
+    the half gap at either end; ``tangent`` (_SAMPLES - 1, 3) the unit chords of the
+    mid-thickness samples; ``sag`` the largest second difference of the t0 and t1 edges
+    of the tab over [a0, a1], scaled from the whole edge's parameter to the span's (the
+    chord sag of na sections is sag / (8 na^2)). One surface evaluation serves the arc
+    length and the sag of all the edges, and the arithmetic on them is done together
+    (the same per point as edge by edge).
+    """
+    cols, _, _ = _columns([(u, v) for u, v, _, _, _ in requests])
+    s, _, _, n = model.surface.frame(*cols)
+    s = s.reshape(len(requests), _SAMPLES, 3)
+    n = n.reshape(s.shape)
+    sign = model.sign
+    h, t0, t1 = _depths(model)
+    span = model.design.connectors.span
+    f0, f1 = 0.5 * (1 - span), 0.5 * (1 + span)
+    mid = s + (sign * 0.5 * model.thickness) * n
+    step = mid[:, 1:] - mid[:, :-1]
+    seg = np.linalg.norm(step, axis=-1)
+    cum = np.empty(s.shape[:2])
+    cum[:, 0] = 0.0
+    np.cumsum(seg, axis=1, out=cum[:, 1:])
+    tangent = step / seg[..., None]
+    # the t0 and t1 edges' second differences at samples 1 .. _SAMPLES - 2
+    pts = s[:, None] + (sign * np.array([t0, t1]))[:, None, None] * n[:, None]
+    bend = np.linalg.norm(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2], axis=-1)
+    out = []
+    for i, (_, _, a_s, a_lo, a_hi) in enumerate(requests):
+        a0, a1 = np.interp([f0 * cum[i, -1] + h, f1 * cum[i, -1] - h], cum[i], a_s)
+        # over the samples in [a0, a1] and one either side
+        inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
+        k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
+        k1 = min(int(inside[-1]) + 1, _SAMPLES - 2) if len(inside) else _SAMPLES - 2
+        scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
+        sag = bend[i, :, k0 - 1:k1].max() * (_SAMPLES - 1) ** 2 * scale
+        out.append((a0, a1, tangent[i], sag))
+    return out
+
+
 def _joint_steps(model, side: str, row: int, col: int):
     """Generator building the joint on ``side`` of unit (row, col): yields its surface
     evaluations as requests (see :func:`joints`), returns the Joint."""
     g = model.grid
-    T = model.thickness
     conn = model.design.connectors
-    gap = joint_gap(model)
-    h = 0.5 * gap
-    tol = conn.tolerance + gap          # clearance between the (shrunk) tab and its notch
+    h, t0, t1 = _depths(model)
+    tol = conn.tolerance + joint_gap(model)   # clearance between the (shrunk) tab and its notch
     owner = (row, col)
     receiver = model.neighbour(row, col, "right" if side == "right" else "above")
     if receiver is None:
@@ -433,28 +495,14 @@ def _joint_steps(model, side: str, row: int, col: int):
         bk = g.v[row + 1]
         a_lo, a_hi = g.u[col], g.u[col + 1]
     uv = _axes(side)
-    t0 = 0.5 * (1.0 - conn.depth) * T + h
-    t1 = 0.5 * (1.0 + conn.depth) * T - h
 
-    # middle `span` of the edge by arc length, at mid-thickness; one surface
-    # evaluation serves the arc length and the sag of the tab's two edges
-    # (the requests' arrays broadcast together: bk, a scalar, stands for the whole edge)
-    a_s = np.linspace(a_lo, a_hi, 65)
+    # the middle `span` of the edge by arc length, and the sag of the tab's edges over it
+    # (bk, a scalar, stands for the whole edge: a request's arrays broadcast together)
+    a_s = np.linspace(a_lo, a_hi, _SAMPLES)
     u, v = uv(a_s, bk)
-    sf, nf = yield ("frame", u, v)
-    sign = model.sign
-    mid = sf + (sign * 0.5 * T) * nf
-    step = mid[1:] - mid[:-1]
-    seg = np.linalg.norm(step, axis=1)
-    cum = np.empty(len(a_s))
-    cum[0] = 0.0
-    np.cumsum(seg, out=cum[1:])
-    f0, f1 = 0.5 * (1 - conn.span), 0.5 * (1 + conn.span)
-    a0, a1 = np.interp([f0 * cum[-1] + h, f1 * cum[-1] - h], cum, a_s)
+    a0, a1, tangent, acc = yield ("edge", u, v, a_s, a_lo, a_hi)
 
-    # sections along the edge: the chord sag of the t0 and t1 edges over the
-    # tab's span (second differences of the samples within it, scaled from the
-    # whole edge's parameter to the span's)
+    # sections along the edge: enough for the chord sag of the t0 and t1 edges.
     # A notch swept across the edge in section planes is exact for the faceted tab
     # whatever the sections, so they need only follow the surface (a quarter of the
     # chord tolerance); the convex pieces of a lengthwise sweep need them dense
@@ -463,22 +511,12 @@ def _joint_steps(model, side: str, row: int, col: int):
         sweep = insertion_direction(model, *receiver)
     else:
         sweep = -insertion_direction(model, *owner)
-    tangent = step / seg[:, None]
     across = np.abs(tangent @ sweep).max() <= _PLANAR_MAX_COS
     fine = max(0.02 * tol, 1e-3)
     target = max(fine, 0.25 * model.design.unit.chord_tolerance) if across else fine
-    inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
-    k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
-    k1 = min(int(inside[-1]) + 1, len(a_s) - 2) if len(inside) else len(a_s) - 2
-    scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
     tt = np.array([t0, t1])
     p = protrusion(model)
     r = tab_root(model)
-
-    # the larger sag of the t0 and t1 edges (the section count grows with it)
-    pts = sf + (sign * tt)[:, None, None] * nf
-    d2 = pts[:, k0 + 1:k1 + 2] - 2 * pts[:, k0:k1 + 1] + pts[:, k0 - 1:k1]
-    acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
 
     def tab_lattice(target):
         na = int(min(max(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1), MAX_SECTIONS))
@@ -486,7 +524,7 @@ def _joint_steps(model, side: str, row: int, col: int):
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
         # a quad shrinks with its length along the edge)
-        tw = _twist(tab)
+        tw = yield ("twist", tab)
         if tw > _MAX_TWIST * tol and na < MAX_SECTIONS:
             tab = yield from sections(int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol)))))
         return tab
@@ -529,16 +567,20 @@ _PLANAR_MAX_COS = 0.7
 _MAX_TWIST = 0.2
 
 
-def _twist(tab) -> float:
-    """Largest departure from planar (mm) of the quads of a tab's end and thickness faces."""
+def _twists(tabs) -> list:
+    """For each tab, the largest departure from planar (mm) of the quads of its end and
+    thickness faces; the quads of all the tabs in one computation."""
     # corners 0-3 of each section interval's quads, as (b, t) of the section before (lo)
     # and after (hi): the end face, (1, 0) (1, 0) (1, 1) (1, 1); the t faces, (0, t) (0, t)
     # (1, t) (1, t); flattened b * 2 + t
-    lo, hi = tab[:-1].reshape(-1, 4, 3), tab[1:].reshape(-1, 4, 3)
+    lo = np.concatenate([tab[:-1].reshape(-1, 4, 3) for tab in tabs])
+    hi = np.concatenate([tab[1:].reshape(-1, 4, 3) for tab in tabs])
     q0, q1, q2, q3 = lo[:, [2, 0, 1]], hi[:, [2, 0, 1]], hi[:, [3, 2, 3]], lo[:, [3, 2, 3]]
     n = cross(q2 - q0, q3 - q1)
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    return float(np.abs(np.einsum("...i,...i->...", q1 - q0, n)).max())
+    off = np.abs(np.einsum("...i,...i->...", q1 - q0, n)).max(axis=1)   # per section interval
+    starts = np.cumsum([0] + [len(tab) - 1 for tab in tabs[:-1]])
+    return [float(x) for x in np.maximum.reduceat(off, starts)]
 
 
 def _section_planes(tab, centre, sweep):

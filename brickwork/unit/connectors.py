@@ -127,14 +127,15 @@ def protrusion(model) -> float:
     return connector_sizes(model)[0]
 
 
-def _along(x: np.ndarray) -> np.ndarray:
+def _along(x: np.ndarray, first=0, last=-1) -> np.ndarray:
     """``np.gradient(x, axis=0)`` (central differences inside, one-sided at the ends; the
     same values bit for bit) without its generic set-up, which costs more than the
-    arithmetic on a tab's few sections."""
+    arithmetic on a tab's few sections. With index arrays ``first`` and ``last``: of each
+    run of rows first[i] .. last[i] (the runs one after another, two rows at least) on its own."""
     out = np.empty(x.shape)
     out[1:-1] = (x[2:] - x[:-2]) / 2.0
-    out[0] = x[1] - x[0]
-    out[-1] = x[-1] - x[-2]
+    out[first] = x[first + 1] - x[first]
+    out[last] = x[last] - x[last - 1]
     return out
 
 
@@ -384,7 +385,7 @@ def joints(model, keys) -> list:
     return [cache[k] for k in keys]
 
 
-_EVALUATIONS = ("edge", "gradient_norms", "points", "twist")
+_EVALUATIONS = ("edge", "gradient_norms", "points", "twist", "planes")
 
 
 def _columns(requests: list):
@@ -405,9 +406,11 @@ def _evaluate(model, kind: str, requests: list) -> list:
     """One evaluation of ``kind`` for several requests, split back per request: "edge" ->
     :func:`_edges`; "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" ->
     X(u, v, t) (each request's arrays broadcast together); "twist" -> the tab's departure
-    from planar, :func:`_twists`."""
+    from planar, :func:`_twists`; "planes" -> :func:`_planar`."""
     if kind == "twist":
         return _twists([tab for tab, in requests])
+    if kind == "planes":
+        return _planar(requests)
     if kind == "edge":
         return _edges(model, requests)
     cols, shapes, sizes = _columns(requests)
@@ -542,14 +545,12 @@ def _joint_steps(model, side: str, row: int, col: int):
         return (yield ("points", u, v, tt))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
     tab = yield from tab_lattice(target)
-    centre = tab.mean(axis=(1, 2))                  # (A, 3) section centres
-    planes = _section_planes(tab, centre, sweep)
+    planes, on_planes = yield ("planes", tab, sweep)
     if target > fine and planes is None:      # not planar after all: dense sections
         tab = yield from tab_lattice(fine)
-        centre = tab.mean(axis=(1, 2))
-        planes = _section_planes(tab, centre, sweep)
+        planes, on_planes = yield ("planes", tab, sweep)
     if planes is not None:
-        tab = _onto_planes(tab, centre, planes)
+        tab = on_planes
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
@@ -583,38 +584,65 @@ def _twists(tabs) -> list:
     return [float(x) for x in np.maximum.reduceat(off, starts)]
 
 
-def _section_planes(tab, centre, sweep):
-    """Normals of section planes containing ``sweep``, one per section, or None.
+def _planar(requests: list) -> list:
+    """For several (tab, sweep): (the section planes, the tab moved onto them) of each tab,
+    or (None, None) when the sweep has no section planes across that tab; the sections
+    of all the tabs in one computation (:func:`_section_planes`, :func:`_onto_planes`)."""
+    sizes = np.array([len(tab) for tab, _ in requests])
+    last = np.cumsum(sizes) - 1
+    first = last - sizes + 1
+    tab = np.concatenate([tab for tab, _ in requests])
+    sweep = np.repeat(np.array([sweep for _, sweep in requests]), sizes, axis=0)
+    centre = tab.mean(axis=(1, 2))                                 # section centres
+    # (the tabs a lengthwise sweep has no planes across come out as NaN or worse: unused)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        planes, edge, cos = _section_planes(tab, centre, sweep, first, last)
+        moved = _onto_planes(tab, centre, planes, first, last)
+    least = np.minimum.reduceat(np.abs(cos), first)
+    out = []
+    for i, (_, sweep) in enumerate(requests):
+        s = slice(first[i], last[i] + 1)
+        # (edge @ sweep one tab at a time: a matrix product's rounding may depend on its shape)
+        if np.abs(edge[s] @ sweep).max() > _PLANAR_MAX_COS or least[i] < 0.5:
+            out.append((None, None))
+        else:
+            out.append((planes[s], moved[s]))
+    return out
 
-    Section i's plane passes through the centre of the section (``centre``, (A, 3))
-    and contains the sweep direction and the section's thickness direction; its
-    normal is oriented along the edge. When the sweep runs too close to the edge (a tab
-    sliding in lengthwise), there are no such planes across the tab: None.
+
+def _section_planes(tab, centre, sweep, first, last):
+    """(planes, edge, cos) of the sections of tabs (section i of tab ``tab``, centre
+    ``centre[i]``, sweep ``sweep[i]``; the tabs' sections are the runs first[k] ..
+    last[k]).
+
+    Section i's plane passes through the centre of the section and contains the
+    sweep direction and the section's thickness direction; its normal
+    ``planes[i]`` is oriented along the edge (unit tangent ``edge[i]``),
+    ``cos[i]`` the cosine between the two. A tab has section planes only when
+    the sweep runs well across the edge at every section, ``|edge . sweep| <=
+    _PLANAR_MAX_COS``, and no plane is tilted far from across the edge, ``|cos| >=
+    0.5`` (a tab sliding in lengthwise has none).
     """
-    edge = _along(centre)                                          # (A, 3)
+    edge = _along(centre, first, last)
     edge /= np.linalg.norm(edge, axis=1, keepdims=True)
-    if np.abs(edge @ sweep).max() > _PLANAR_MAX_COS:
-        return None
-    thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)             # (A, 3)
+    thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)
     m = cross(sweep, thick)
     m /= np.linalg.norm(m, axis=1, keepdims=True)
     cos = np.einsum("ij,ij->i", m, edge)
     m *= np.sign(cos)[:, None]
-    if np.abs(cos).min() < 0.5:         # (the oriented normals' cosines, exactly)
-        return None
-    return m
+    return m, edge, cos
 
 
-def _onto_planes(tab, centre, planes):
+def _onto_planes(tab, centre, planes, first, last):
     """Move every tab vertex along the edge onto its section's plane (through the
-    section's ``centre``).
+    section's ``centre``; the tabs' sections are the runs first[k] .. last[k]).
 
     The step is along the lattice's edge direction (so the vertex stays on
     the tab's faces to first order), then the vertex is snapped exactly onto
     the plane; the departure from the curved faces is of second order in the
     step, far below the chord tolerance for the small tilts involved.
     """
-    along = _along(tab)                                            # (A, 2, 2, 3)
+    along = _along(tab, first, last)                               # (A, 2, 2, 3)
     m = planes[:, None, None, :]
     off = np.einsum("...i,...i->...", tab - centre[:, None, None, :], m)
     step = off / np.einsum("...i,...i->...", along, m)

@@ -297,9 +297,9 @@ def _grown(tab, tol, planes=None):
 
 
 def _corner_index(P: int, Q: int):
-    """Indices into a structured face (P, Q) padded by one point on every side: for each
-    point and each of the 12 triangles of :func:`_corner_normals`, the far ends of its two
-    edges from the point, ((2, P, Q, 12), (2, P, Q, 12)) as (row, column) index arrays."""
+    """Indices into a structured face (P, Q) padded by one point on every side, flattened:
+    for each point and each of the 12 triangles of :func:`_corner_normals`, the far ends
+    of its two edges from the point and the point itself, three (P, Q, 12) index arrays."""
     p, q = np.meshgrid(np.arange(1, P + 1), np.arange(1, Q + 1), indexing="ij")
     xs, ys = [], []
     for sp in (-1, 1):
@@ -307,8 +307,8 @@ def _corner_index(P: int, Q: int):
             e1, e2, dg = (p + sp, q), (p, q + sq), (p + sp, q + sq)
             xs += [e1, e1, dg]
             ys += [e2, dg, e2]
-    return (np.stack([np.stack([e[0] for e in xs], -1), np.stack([e[1] for e in xs], -1)]),
-            np.stack([np.stack([e[0] for e in ys], -1), np.stack([e[1] for e in ys], -1)]))
+    flat = [np.stack([i * (Q + 2) + j for i, j in ends], axis=-1) for ends in (xs, ys)]
+    return flat[0], flat[1], np.repeat((p * (Q + 2) + q)[..., None], 12, axis=-1)
 
 
 _CORNER_INDEX: dict = {}
@@ -323,12 +323,12 @@ def _corner_normals(F: np.ndarray) -> np.ndarray:
     P, Q, _ = F.shape[-3:]
     G = np.full(F.shape[:-3] + (P + 2, Q + 2, 3), np.nan)
     G[..., 1:-1, 1:-1, :] = F
+    G = G.reshape(F.shape[:-3] + (-1, 3))
     index = _CORNER_INDEX.get((P, Q))
     if index is None:
         index = _CORNER_INDEX[P, Q] = _corner_index(P, Q)
-    (xp, xq), (yp, yq) = index
-    at = F[..., None, :]
-    n = cross(G[..., xp, xq, :] - at, G[..., yp, yq, :] - at)
+    x, y, at = (np.take(G, i, axis=-2) for i in index)
+    n = cross(x - at, y - at)
     with np.errstate(invalid="ignore", divide="ignore"):
         return n / np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
 

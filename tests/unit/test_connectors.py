@@ -11,7 +11,8 @@ from manifold3d import Manifold, Mesh64
 from brickwork.design import load_design
 from brickwork.model import Model
 from brickwork.unit.block import A_MIN, B_MIN, block_mesh
-from brickwork.unit.connectors import insertion_direction, joint, notch_pieces
+from brickwork.unit.builder import unit_joints
+from brickwork.unit.connectors import insertion_direction, joint, joints, notch_lattice, notch_pieces
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -93,3 +94,26 @@ def test_insertion_never_moves_into_a_placed_neighbour(model):
             lat = model.cell_lattice(r, c)
             up = lat[:, -1].mean(axis=(0, 1)) - lat[:, 0].mean(axis=(0, 1))
             assert d @ up < 0
+
+
+def test_joints_computed_together_are_the_joints_computed_one_at_a_time(model):
+    """joints() does the arithmetic of all the joints under way together (edges, twists,
+    section planes): each joint, its notch and its notch lattice are the same bit for bit
+    as when it is computed alone."""
+    g = model.grid
+    keys = list(dict.fromkeys(k for r in range(g.rows) for c in range(g.columns) for k in unit_joints(model, r, c)))
+
+    def bits(j):
+        arrays = [j.tab, j.sweep, np.array([j.sweep_length])]
+        if j.planes is not None:
+            arrays += [j.planes, j.notch, notch_lattice(j, 1e-3)]
+        return [np.ascontiguousarray(a).tobytes() for a in arrays]
+
+    model.drop_caches()
+    together = [bits(j) for j in joints(model, keys)]
+    alone = []
+    for key in keys:
+        model.__dict__.pop("_joints", None)
+        alone.append(bits(joints(model, [key])[0]))
+    model.drop_caches()
+    assert together == alone

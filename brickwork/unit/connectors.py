@@ -358,12 +358,12 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 def joints(model, keys) -> list:
     """The joints ``keys`` = [(side, row, col), ...], computed together; cached per model.
 
-    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations (and
-    the twist of its tab) one at a time; the requests of all the joints under way are
-    evaluated in one call per kind (the per-call cost of numpy and scipy, not the
-    arithmetic, is most of a joint's time on a tab's few dozen points). Every evaluation
-    is per point (per quad), so a joint is the same bit for bit whichever joints it is
-    computed with.
+    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations, and
+    for the arithmetic on them (the edge's span and sag, the tab's twist, its section
+    planes), one at a time; the requests of all the joints under way are done in one
+    call per kind (the per-call cost of numpy and scipy, not the arithmetic, is most of a
+    joint's time on a tab's few dozen points). Every evaluation is per point (per quad,
+    per section), so a joint is the same bit for bit whichever joints it is computed with.
     """
     cache = model.__dict__.setdefault("_joints", {})
     gens, pending = {}, {}
@@ -482,7 +482,7 @@ def _edges(model, requests: list) -> list:
 
 def _joint_steps(model, side: str, row: int, col: int):
     """Generator building the joint on ``side`` of unit (row, col): yields its surface
-    evaluations as requests (see :func:`joints`), returns the Joint."""
+    evaluations and the arithmetic on them as requests (see :func:`joints`), returns the Joint."""
     g = model.grid
     conn = model.design.connectors
     h, t0, t1 = _depths(model)
@@ -503,7 +503,7 @@ def _joint_steps(model, side: str, row: int, col: int):
     # (bk, a scalar, stands for the whole edge: a request's arrays broadcast together)
     a_s = np.linspace(a_lo, a_hi, _SAMPLES)
     u, v = uv(a_s, bk)
-    a0, a1, tangent, acc = yield ("edge", u, v, a_s, a_lo, a_hi)
+    a0, a1, tangent, sag = yield ("edge", u, v, a_s, a_lo, a_hi)
 
     # sections along the edge: enough for the chord sag of the t0 and t1 edges.
     # A notch swept across the edge in section planes is exact for the faceted tab
@@ -522,7 +522,7 @@ def _joint_steps(model, side: str, row: int, col: int):
     r = tab_root(model)
 
     def tab_lattice(target):
-        na = int(min(max(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1), MAX_SECTIONS))
+        na = int(min(max(np.ceil(np.sqrt(sag / (8.0 * max(target, 1e-9)))), 1), MAX_SECTIONS))
         tab = yield from sections(na)
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of

@@ -12,7 +12,13 @@ from brickwork.design import load_design
 from brickwork.model import Model
 from brickwork.unit.block import A_MIN, B_MIN, block_mesh
 from brickwork.unit.builder import unit_joints
-from brickwork.unit.connectors import insertion_direction, joint, joints, notch_lattice, notch_pieces
+from brickwork.unit.connectors import (
+    insertion_direction,
+    joint,
+    joints,
+    notch_lattice,
+    notch_pieces,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

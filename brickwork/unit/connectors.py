@@ -34,6 +34,7 @@ tolerance.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -126,19 +127,20 @@ def protrusion(model) -> float:
     return connector_sizes(model)[0]
 
 
-def _along(x: np.ndarray) -> np.ndarray:
+def _along(x: np.ndarray, first=0, last=-1) -> np.ndarray:
     """``np.gradient(x, axis=0)`` (central differences inside, one-sided at the ends; the
     same values bit for bit) without its generic set-up, which costs more than the
-    arithmetic on a tab's few sections."""
+    arithmetic on a tab's few sections. With index arrays ``first`` and ``last``: of each
+    run of rows first[i] .. last[i] (the runs one after another, two rows at least) on its own."""
     out = np.empty(x.shape)
     out[1:-1] = (x[2:] - x[:-2]) / 2.0
-    out[0] = x[1] - x[0]
-    out[-1] = x[-1] - x[-2]
+    out[first] = x[first + 1] - x[first]
+    out[last] = x[last] - x[last - 1]
     return out
 
 
 def _unit(v):
-    n = np.linalg.norm(v)
+    n = math.sqrt(v.dot(v))         # np.linalg.norm(v), without its generic set-up
     return v / n if n > 0 else v
 
 
@@ -169,15 +171,14 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
     top = lat[:, -1].reshape(-1, 3).mean(0)
     d = _unit(bottom - top)
     v, f, tags = model.cell_body(row, col)
-    normals = _triangle_normals(v, f)
     me = (row, col)
-    constraints = []
+    constraints = []        # the triangles of the faces toward placed neighbours
     for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN)):
         nb = model.neighbour(row, col, side)
         if nb is not None and nb != me and placed_before(model, nb, me):
-            constraints.append(normals[tags == tag])
+            constraints.append(f[tags == tag])
     if constraints:
-        nrm = np.concatenate(constraints)
+        nrm = _triangle_normals(v, np.concatenate(constraints))
         # a margin of 1e-5 rad: the faces part faster than float32 rounding of the
         # written files (~1e-7) can tilt them back into each other
         margin = 1e-5
@@ -240,29 +241,32 @@ def _grown(tab, tol, planes=None):
     sections move within their section's plane, so the grown sections stay planar.
     """
     ea = _along(tab)                                    # along the edge
-    eb = np.broadcast_to(tab[:, 1:2] - tab[:, 0:1], tab.shape)   # root -> end
-    et = np.broadcast_to(tab[:, :, 1:2] - tab[:, :, 0:1], tab.shape)  # t0 -> t1
-
-    def normal(x, y, ref):
-        n = cross(x, y)
-        n /= np.linalg.norm(n, axis=-1, keepdims=True)
-        return n * np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
-
-    na_ = normal(eb, et, ea)   # outward at the last section (minus at the first)
-    nb_ = normal(ea, et, eb)   # outward at the end
-    nt_ = normal(ea, eb, et)   # outward at t1 (minus at t0)
-    A = tab.shape[0]
-    sa = np.zeros(A); sa[0], sa[-1] = -1.0, 1.0
-    inner = ea / np.linalg.norm(ea, axis=-1, keepdims=True) if planes is None else \
-        np.broadcast_to(planes[:, None, None, :], tab.shape)
-    rows_a = np.where((sa != 0)[:, None, None, None], na_ * sa[:, None, None, None], inner)
-    rhs_a = np.broadcast_to(np.where(sa != 0, tol, 0.0)[:, None, None], tab.shape[:3])
-    rows_b = nb_
-    rhs_b = np.broadcast_to(np.array([0.0, tol])[None, :, None], tab.shape[:3])
-    rows_t = nt_ * np.array([-1.0, 1.0])[None, None, :, None]
-    rhs_t = np.full(tab.shape[:3], tol)
-    M = np.stack([rows_a, rows_b, rows_t], axis=-2)          # (..., 3, 3)
-    rhs = np.stack([rhs_a, rhs_b, rhs_t], axis=-1)[..., None].copy()
+    eb = tab[:, 1:2] - tab[:, 0:1]                      # root -> end
+    et = tab[:, :, 1:2] - tab[:, :, 0:1]                # t0 -> t1
+    # the mean normals of the three kinds of face at every vertex, in one go (a tab has
+    # a few dozen vertices: numpy's per-call cost, not the arithmetic, is the price)
+    x, y, ref = np.empty((3, 3) + tab.shape)
+    x[0], y[0], ref[0] = eb, et, ea     # the a faces: outward at the last section (minus at the first)
+    x[1], y[1], ref[1] = ea, et, eb     # the end face: outward at the end
+    x[2], y[2], ref[2] = ea, eb, et     # the t faces: outward at t1 (minus at t0)
+    n = cross(x, y)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    n *= np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
+    # one 3 x 3 system per vertex: row 0 the a face (at the end sections; inside, the
+    # direction the vertex may not move along), row 1 the end face, row 2 the t face
+    M = np.empty(tab.shape[:3] + (3, 3))
+    if planes is None:
+        M[1:-1, ..., 0, :] = ea[1:-1] / np.linalg.norm(ea[1:-1], axis=-1, keepdims=True)
+    else:
+        M[1:-1, ..., 0, :] = planes[1:-1, None, None, :]
+    M[0, ..., 0, :] = -n[0, 0]
+    M[-1, ..., 0, :] = n[0, -1]
+    M[..., 1, :] = n[1]
+    M[:, :, 0, 2, :] = -n[2, :, :, 0]
+    M[:, :, 1, 2, :] = n[2, :, :, 1]
+    rhs = np.full(tab.shape[:3] + (3, 1), tol)
+    rhs[1:-1, ..., 0, 0] = 0.0          # inner sections: no a face to clear
+    rhs[:, 0, :, 1, 0] = 0.0            # the root stays on the root face
     # On twisted faces the triangles around a vertex tilt away from the mean
     # plane used above (by 10 degrees and more on strongly twisted walls), and
     # a corner vertex's offset, which runs partly along the face, then comes
@@ -273,20 +277,41 @@ def _grown(tab, tol, planes=None):
     # slabs instead, see notch_pieces.)
     delta = np.linalg.solve(M, rhs)[..., 0]
     if planes is not None:
-        cands = _face_candidates(tab, M)
+        end, sides = _face_candidates(tab, M)
         for _ in range(3):
+            # how far each vertex falls short of tol from its face's triangles (0 where it
+            # clears them all; fmin skips the NaN of quads that do not exist)
+            short_end = np.fmax(tol - np.fmin.reduce(np.einsum("...ki,...i->...k", end, delta[:, 1]), axis=-1), 0.0)
+            short_t = np.fmax(tol - np.fmin.reduce(np.einsum("...ki,...i->...k", sides, delta), axis=-1), 0.0)
             grew = False
-            for k, normals, mask in cands:
-                dots = np.einsum("...ki,...i->...k", normals, delta)
-                least = np.min(np.where(np.isnan(dots), np.inf, dots), axis=-1)
-                short = np.where(mask & np.isfinite(least), tol - least, 0.0)
-                if short.max() > 1e-6 * tol:
-                    rhs[..., k, 0] += np.maximum(short, 0.0)
-                    grew = True
+            if short_end.max() > 1e-6 * tol:
+                rhs[:, 1, :, 1, 0] += short_end
+                grew = True
+            if short_t.max() > 1e-6 * tol:
+                rhs[..., 2, 0] += short_t
+                grew = True
             if not grew:
                 break
             delta = np.linalg.solve(M, rhs)[..., 0]
     return tab + delta
+
+
+def _corner_index(P: int, Q: int):
+    """Indices into a structured face (P, Q) padded by one point on every side, flattened:
+    for each point and each of the 12 triangles of :func:`_corner_normals`, the far ends
+    of its two edges from the point and the point itself, three (P, Q, 12) index arrays."""
+    p, q = np.meshgrid(np.arange(1, P + 1), np.arange(1, Q + 1), indexing="ij")
+    xs, ys = [], []
+    for sp in (-1, 1):
+        for sq in (-1, 1):
+            e1, e2, dg = (p + sp, q), (p, q + sq), (p + sp, q + sq)
+            xs += [e1, e1, dg]
+            ys += [e2, dg, e2]
+    flat = [np.stack([i * (Q + 2) + j for i, j in ends], axis=-1) for ends in (xs, ys)]
+    return flat[0], flat[1], np.repeat((p * (Q + 2) + q)[..., None], 12, axis=-1)
+
+
+_CORNER_INDEX: dict = {}
 
 
 def _corner_normals(F: np.ndarray) -> np.ndarray:
@@ -298,39 +323,31 @@ def _corner_normals(F: np.ndarray) -> np.ndarray:
     P, Q, _ = F.shape[-3:]
     G = np.full(F.shape[:-3] + (P + 2, Q + 2, 3), np.nan)
     G[..., 1:-1, 1:-1, :] = F
-    xs, ys = [], []
-    for sp in (-1, 1):
-        for sq in (-1, 1):
-            e1 = G[..., 1 + sp:P + 1 + sp, 1:-1, :] - F
-            e2 = G[..., 1:-1, 1 + sq:Q + 1 + sq, :] - F
-            dg = G[..., 1 + sp:P + 1 + sp, 1 + sq:Q + 1 + sq, :] - F
-            xs += [e1, e1, dg]
-            ys += [e2, dg, e2]
-    n = cross(np.stack(xs, axis=-2), np.stack(ys, axis=-2))
+    G = G.reshape(F.shape[:-3] + (-1, 3))
+    index = _CORNER_INDEX.get((P, Q))
+    if index is None:
+        index = _CORNER_INDEX[P, Q] = _corner_index(P, Q)
+    x, y, at = (np.take(G, i, axis=-2) for i in index)
+    n = cross(x - at, y - at)
     with np.errstate(invalid="ignore", divide="ignore"):
         return n / np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
 
 
 def _face_candidates(tab: np.ndarray, M: np.ndarray):
-    """For the rows k of :func:`_grown`'s system ``M`` that grow a face of a planar
-    joint's tab, ``(k, normals, mask)``: the normals of that face's triangles around
-    each vertex, (A, 2, 2, 12, 3), oriented like the row's mean outward normal
-    ``M[..., k, :]``, and the vertices where that face is grown (row 1, the end face:
-    the end level; row 2, the thickness faces: all). Row 0 has none: the end faces of
-    a planar joint lie in their (flat) section planes."""
-    faces = _corner_normals(np.stack([tab[:, 1], tab[:, :, 0], tab[:, :, 1]]))    # one call, three faces
-    cb = np.full(tab.shape[:3] + (12, 3), np.nan)
-    cb[:, 1] = faces[0]
-    ct = np.full_like(cb, np.nan)
-    for k in (0, 1):
-        ct[:, :, k] = faces[1 + k]
-    mb = np.zeros(tab.shape[:3], bool)
-    mb[:, 1] = True
-    out = []
-    for k, c, mask in ((1, cb, mb), (2, ct, np.ones(tab.shape[:3], bool))):
-        sgn = np.sign(np.einsum("...ki,...i->...k", c, M[..., k, :]))
-        out.append((k, c * sgn[..., None], mask))
-    return out
+    """The normals of the triangles around each vertex of the faces that :func:`_grown`
+    grows on a planar joint's tab, oriented like the mean outward normal of the
+    vertex's row of the system ``M``: (end face, (A, 2, 12, 3) over a x t at the end
+    level; row 1), (thickness faces, (A, 2, 2, 12, 3) over a x b x t; row 2). Row 0 has
+    none: the end faces of a planar joint lie in their (flat) section planes."""
+    F = np.empty((3,) + tab.shape[:2] + (3,))
+    F[0] = tab[:, 1]                    # the end face, (a, t)
+    F[1:] = tab.transpose(2, 0, 1, 3)   # the t0 and t1 faces, (a, b)
+    faces = _corner_normals(F)                                     # one call, three faces
+    end = faces[0]
+    sides = faces[1:].transpose(1, 2, 0, 3, 4)                     # (t, a, b) -> (a, b, t)
+    end = end * np.sign(np.einsum("...ki,...i->...k", end, M[:, 1, :, 1, :]))[..., None]
+    sides = sides * np.sign(np.einsum("...ki,...i->...k", sides, M[..., 2, :]))[..., None]
+    return end, sides
 
 
 def joint(model, side: str, row: int, col: int) -> Joint:
@@ -341,11 +358,12 @@ def joint(model, side: str, row: int, col: int) -> Joint:
 def joints(model, keys) -> list:
     """The joints ``keys`` = [(side, row, col), ...], computed together; cached per model.
 
-    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations one
-    at a time; the requests of all the joints under way are evaluated in one call per kind
-    (the per-call cost of numpy and scipy, not the arithmetic, is most of a joint's time
-    on a tab's few dozen points). Every evaluation is per point, so a joint is the same
-    bit for bit whichever joints it is computed with.
+    Each joint's construction (:func:`_joint_steps`) asks for its surface evaluations, and
+    for the arithmetic on them (the edge's span and sag, the tab's twist, its section
+    planes), one at a time; the requests of all the joints under way are done in one
+    call per kind (the per-call cost of numpy and scipy, not the arithmetic, is most of a
+    joint's time on a tab's few dozen points). Every evaluation is per point (per quad,
+    per section), so a joint is the same bit for bit whichever joints it is computed with.
     """
     cache = model.__dict__.setdefault("_joints", {})
     gens, pending = {}, {}
@@ -367,44 +385,108 @@ def joints(model, keys) -> list:
     return [cache[k] for k in keys]
 
 
-_EVALUATIONS = ("frame", "gradient_norms", "points")
+_EVALUATIONS = ("edge", "gradient_norms", "points", "twist", "planes")
+
+
+def _columns(requests: list):
+    """The arrays of several requests (each request's arrays broadcast together) in one
+    row per argument, request after request: (columns, shapes, sizes)."""
+    shapes = [np.broadcast(*arrays).shape for arrays in requests]
+    sizes = [math.prod(shape) for shape in shapes]
+    cols = np.empty((len(requests[0]), sum(sizes)))
+    at = 0
+    for arrays, shape, k in zip(requests, shapes, sizes):
+        for col, a in zip(cols, arrays):
+            col[at:at + k].reshape(shape)[...] = a
+        at += k
+    return cols, shapes, sizes
 
 
 def _evaluate(model, kind: str, requests: list) -> list:
-    """One evaluation of ``kind`` for several requests of arrays (each request's arrays
-    broadcast together), split back per request: "frame" -> (S, N) at (u, v);
-    "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" -> X(u, v, t)."""
-    shapes, flat = [], []
-    for arrays in requests:
-        arrays = np.broadcast_arrays(*(np.asarray(a, float) for a in arrays))
-        shapes.append(arrays[0].shape)
-        flat.append([a.ravel() for a in arrays])
-    cols = [np.concatenate(c) if len(flat) > 1 else c[0] for c in zip(*flat)]
-    if kind == "frame":
-        s, _, _, n = model.surface.frame(*cols)
-        out = (s, n)
-    elif kind == "gradient_norms":
+    """One evaluation of ``kind`` for several requests, split back per request: "edge" ->
+    :func:`_edges`; "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" ->
+    X(u, v, t) (each request's arrays broadcast together); "twist" -> the tab's departure
+    from planar, :func:`_twists`; "planes" -> :func:`_planar`."""
+    if kind == "twist":
+        return _twists([tab for tab, in requests])
+    if kind == "planes":
+        return _planar(requests)
+    if kind == "edge":
+        return _edges(model, requests)
+    cols, shapes, sizes = _columns(requests)
+    if kind == "gradient_norms":
         out = model.shell.gradient_norms(*cols)
     else:
         out = (model.shell.points(*cols),)
     results, at = [], 0
-    for shape in shapes:
-        k = int(np.prod(shape, dtype=np.int64))
+    for shape, k in zip(shapes, sizes):
         part = tuple(o[at:at + k].reshape(shape + o.shape[1:]) for o in out)
         results.append(part if kind != "points" else part[0])
         at += k
     return results
 
 
+def _depths(model):
+    """(h, t0, t1): half the joint gap, and the tab's thickness faces (mm from the design surface)."""
+    T = model.thickness
+    h = 0.5 * joint_gap(model)
+    depth = model.design.connectors.depth
+    return h, 0.5 * (1.0 - depth) * T + h, 0.5 * (1.0 + depth) * T - h
+
+
+_SAMPLES = 65       # samples along an edge, for its arc length and sag
+
+
+def _edges(model, requests: list) -> list:
+    """For the edges of several joints, each sampled at _SAMPLES points (u, v) of its
+    parameter ``a_s`` (from ``a_lo`` to ``a_hi``): (a0, a1, tangent, sag) per edge.
+
+    [a0, a1] is the middle ``span`` of the edge by arc length at mid-thickness, less
+    the half gap at either end; ``tangent`` (_SAMPLES - 1, 3) the unit chords of the
+    mid-thickness samples; ``sag`` the largest second difference of the t0 and t1 edges
+    of the tab over [a0, a1], scaled from the whole edge's parameter to the span's (the
+    chord sag of na sections is sag / (8 na^2)). One surface evaluation serves the arc
+    length and the sag of all the edges, and the arithmetic on them is done together
+    (the same per point as edge by edge).
+    """
+    cols, _, _ = _columns([(u, v) for u, v, _, _, _ in requests])
+    s, _, _, n = model.surface.frame(*cols)
+    s = s.reshape(len(requests), _SAMPLES, 3)
+    n = n.reshape(s.shape)
+    sign = model.sign
+    h, t0, t1 = _depths(model)
+    span = model.design.connectors.span
+    f0, f1 = 0.5 * (1 - span), 0.5 * (1 + span)
+    mid = s + (sign * 0.5 * model.thickness) * n
+    step = mid[:, 1:] - mid[:, :-1]
+    seg = np.linalg.norm(step, axis=-1)
+    cum = np.empty(s.shape[:2])
+    cum[:, 0] = 0.0
+    np.cumsum(seg, axis=1, out=cum[:, 1:])
+    tangent = step / seg[..., None]
+    # the t0 and t1 edges' second differences at samples 1 .. _SAMPLES - 2
+    pts = s[:, None] + (sign * np.array([t0, t1]))[:, None, None] * n[:, None]
+    bend = np.linalg.norm(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2], axis=-1)
+    out = []
+    for i, (_, _, a_s, a_lo, a_hi) in enumerate(requests):
+        a0, a1 = np.interp([f0 * cum[i, -1] + h, f1 * cum[i, -1] - h], cum[i], a_s)
+        # over the samples in [a0, a1] and one either side
+        inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
+        k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
+        k1 = min(int(inside[-1]) + 1, _SAMPLES - 2) if len(inside) else _SAMPLES - 2
+        scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
+        sag = bend[i, :, k0 - 1:k1].max() * (_SAMPLES - 1) ** 2 * scale
+        out.append((a0, a1, tangent[i], sag))
+    return out
+
+
 def _joint_steps(model, side: str, row: int, col: int):
     """Generator building the joint on ``side`` of unit (row, col): yields its surface
-    evaluations as requests (see :func:`joints`), returns the Joint."""
+    evaluations and the arithmetic on them as requests (see :func:`joints`), returns the Joint."""
     g = model.grid
-    T = model.thickness
     conn = model.design.connectors
-    gap = joint_gap(model)
-    h = 0.5 * gap
-    tol = conn.tolerance + gap          # clearance between the (shrunk) tab and its notch
+    h, t0, t1 = _depths(model)
+    tol = conn.tolerance + joint_gap(model)   # clearance between the (shrunk) tab and its notch
     owner = (row, col)
     receiver = model.neighbour(row, col, "right" if side == "right" else "above")
     if receiver is None:
@@ -416,23 +498,14 @@ def _joint_steps(model, side: str, row: int, col: int):
         bk = g.v[row + 1]
         a_lo, a_hi = g.u[col], g.u[col + 1]
     uv = _axes(side)
-    t0 = 0.5 * (1.0 - conn.depth) * T + h
-    t1 = 0.5 * (1.0 + conn.depth) * T - h
 
-    # middle `span` of the edge by arc length, at mid-thickness; one surface
-    # evaluation serves the arc length and the sag of the tab's two edges
-    a_s = np.linspace(a_lo, a_hi, 65)
-    u, v = uv(a_s, np.full_like(a_s, bk))
-    sf, nf = yield ("frame", u, v)
-    sign = model.sign
-    mid = sf + (sign * 0.5 * T) * nf
-    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(mid, axis=0), axis=1))])
-    f0, f1 = 0.5 * (1 - conn.span), 0.5 * (1 + conn.span)
-    a0, a1 = np.interp([f0 * cum[-1] + h, f1 * cum[-1] - h], cum, a_s)
+    # the middle `span` of the edge by arc length, and the sag of the tab's edges over it
+    # (bk, a scalar, stands for the whole edge: a request's arrays broadcast together)
+    a_s = np.linspace(a_lo, a_hi, _SAMPLES)
+    u, v = uv(a_s, bk)
+    a0, a1, tangent, sag = yield ("edge", u, v, a_s, a_lo, a_hi)
 
-    # sections along the edge: the chord sag of the t0 and t1 edges over the
-    # tab's span (second differences of the samples within it, scaled from the
-    # whole edge's parameter to the span's)
+    # sections along the edge: enough for the chord sag of the t0 and t1 edges.
     # A notch swept across the edge in section planes is exact for the faceted tab
     # whatever the sections, so they need only follow the surface (a quarter of the
     # chord tolerance); the convex pieces of a lengthwise sweep need them dense
@@ -441,58 +514,43 @@ def _joint_steps(model, side: str, row: int, col: int):
         sweep = insertion_direction(model, *receiver)
     else:
         sweep = -insertion_direction(model, *owner)
-    tangent = np.diff(mid, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
     across = np.abs(tangent @ sweep).max() <= _PLANAR_MAX_COS
     fine = max(0.02 * tol, 1e-3)
     target = max(fine, 0.25 * model.design.unit.chord_tolerance) if across else fine
-    inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
-    k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
-    k1 = min(int(inside[-1]) + 1, len(a_s) - 2) if len(inside) else len(a_s) - 2
-    scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
     tt = np.array([t0, t1])
     p = protrusion(model)
     r = tab_root(model)
 
-    # the larger sag of the t0 and t1 edges (the section count grows with it)
-    pts = sf + (sign * tt)[:, None, None] * nf
-    d2 = pts[:, k0 + 1:k1 + 2] - 2 * pts[:, k0:k1 + 1] + pts[:, k0 - 1:k1]
-    acc = np.linalg.norm(d2, axis=-1).max() * (len(a_s) - 1) ** 2 * scale
-
     def tab_lattice(target):
-        na = int(np.clip(np.ceil(np.sqrt(acc / (8.0 * max(target, 1e-9)))), 1, MAX_SECTIONS))
+        na = int(min(max(np.ceil(np.sqrt(sag / (8.0 * max(target, 1e-9)))), 1), MAX_SECTIONS))
         tab = yield from sections(na)
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
         # a quad shrinks with its length along the edge)
-        tw = _twist(tab)
+        tw = yield ("twist", tab)
         if tw > _MAX_TWIST * tol and na < MAX_SECTIONS:
             tab = yield from sections(int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol)))))
         return tab
 
     def sections(na):
-        a = np.linspace(a0, a1, na + 1)
-        A, Tt = np.meshgrid(a, tt, indexing="ij")  # (na+1, 2)
-        u, v = uv(A, np.full_like(A, bk))
-        gu, gv = yield ("gradient_norms", u, v, Tt)
+        a = np.linspace(a0, a1, na + 1)[:, None]       # against tt: (na+1, 2)
+        u, v = uv(a, bk)
+        gu, gv = yield ("gradient_norms", u, v, tt)
         gb = gu if side == "right" else gv
-        b_end = bk + (p - h) * gb
-        b_root = bk - (r + h) * gb      # r into the owner past its set-back side
-        # across-edge lattice: root and end only; no lattice line on the interface,
-        # where it would nearly coincide with the body's facets and leave slivers
-        bl = np.stack([b_root, b_end], axis=1)  # (na+1, 2, 2)
-        Aa = np.broadcast_to(A[:, None, :], bl.shape)
-        Tb = np.broadcast_to(Tt[:, None, :], bl.shape)
-        u, v = uv(Aa, bl)
-        return (yield ("points", u, v, Tb))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
+        # across-edge lattice: root (r into the owner past its set-back side) and end only;
+        # no lattice line on the interface, where it would nearly coincide with the body's
+        # facets and leave slivers
+        bl = bk + np.array([-(r + h), p - h])[:, None] * gb[:, None, :]   # (na+1, 2, 2)
+        u, v = uv(a[:, None], bl)
+        return (yield ("points", u, v, tt))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
     tab = yield from tab_lattice(target)
-    planes = _section_planes(tab, sweep)
+    planes, on_planes = yield ("planes", tab, sweep)
     if target > fine and planes is None:      # not planar after all: dense sections
         tab = yield from tab_lattice(fine)
-        planes = _section_planes(tab, sweep)
+        planes, on_planes = yield ("planes", tab, sweep)
     if planes is not None:
-        tab = _onto_planes(tab, planes)
+        tab = on_planes
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
     length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
@@ -510,48 +568,81 @@ _PLANAR_MAX_COS = 0.7
 _MAX_TWIST = 0.2
 
 
-def _twist(tab) -> float:
-    """Largest departure from planar (mm) of the quads of a tab's end and thickness faces."""
-    quads = [np.stack([tab[:-1, 1, 0], tab[1:, 1, 0], tab[1:, 1, 1], tab[:-1, 1, 1]], axis=1)]
-    for k in (0, 1):
-        quads.append(np.stack([tab[:-1, 0, k], tab[1:, 0, k], tab[1:, 1, k], tab[:-1, 1, k]], axis=1))
-    q = np.concatenate(quads)
-    n = cross(q[:, 2] - q[:, 0], q[:, 3] - q[:, 1])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    return float(np.abs(np.einsum("ij,ij->i", q[:, 1] - q[:, 0], n)).max())
+def _twists(tabs) -> list:
+    """For each tab, the largest departure from planar (mm) of the quads of its end and
+    thickness faces; the quads of all the tabs in one computation."""
+    # corners 0-3 of each section interval's quads, as (b, t) of the section before (lo)
+    # and after (hi): the end face, (1, 0) (1, 0) (1, 1) (1, 1); the t faces, (0, t) (0, t)
+    # (1, t) (1, t); flattened b * 2 + t
+    lo = np.concatenate([tab[:-1].reshape(-1, 4, 3) for tab in tabs])
+    hi = np.concatenate([tab[1:].reshape(-1, 4, 3) for tab in tabs])
+    q0, q1, q2, q3 = lo[:, [2, 0, 1]], hi[:, [2, 0, 1]], hi[:, [3, 2, 3]], lo[:, [3, 2, 3]]
+    n = cross(q2 - q0, q3 - q1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    off = np.abs(np.einsum("...i,...i->...", q1 - q0, n)).max(axis=1)   # per section interval
+    starts = np.cumsum([0] + [len(tab) - 1 for tab in tabs[:-1]])
+    return [float(x) for x in np.maximum.reduceat(off, starts)]
 
 
-def _section_planes(tab, sweep):
-    """Normals of section planes containing ``sweep``, one per section, or None.
+def _planar(requests: list) -> list:
+    """For several (tab, sweep): (the section planes, the tab moved onto them) of each tab,
+    or (None, None) when the sweep has no section planes across that tab; the sections
+    of all the tabs in one computation (:func:`_section_planes`, :func:`_onto_planes`)."""
+    sizes = np.array([len(tab) for tab, _ in requests])
+    last = np.cumsum(sizes) - 1
+    first = last - sizes + 1
+    tab = np.concatenate([tab for tab, _ in requests])
+    sweep = np.repeat(np.array([sweep for _, sweep in requests]), sizes, axis=0)
+    centre = tab.mean(axis=(1, 2))                                 # section centres
+    # (the tabs a lengthwise sweep has no planes across come out as NaN or worse: unused)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        planes, edge, cos = _section_planes(tab, centre, sweep, first, last)
+        moved = _onto_planes(tab, centre, planes, first, last)
+    least = np.minimum.reduceat(np.abs(cos), first)
+    out = []
+    for i, (_, sweep) in enumerate(requests):
+        s = slice(first[i], last[i] + 1)
+        # (edge @ sweep one tab at a time: a matrix product's rounding may depend on its shape)
+        if np.abs(edge[s] @ sweep).max() > _PLANAR_MAX_COS or least[i] < 0.5:
+            out.append((None, None))
+        else:
+            out.append((planes[s], moved[s]))
+    return out
 
-    Section i's plane passes through the centre of the section and contains
-    the sweep direction and the section's thickness direction; its normal is
-    oriented along the edge. When the sweep runs too close to the edge (a tab
-    sliding in lengthwise), there are no such planes across the tab: None.
+
+def _section_planes(tab, centre, sweep, first, last):
+    """(planes, edge, cos) of the sections of tabs (section i of tab ``tab``, centre
+    ``centre[i]``, sweep ``sweep[i]``; the tabs' sections are the runs first[k] ..
+    last[k]).
+
+    Section i's plane passes through the centre of the section and contains the
+    sweep direction and the section's thickness direction; its normal
+    ``planes[i]`` is oriented along the edge (unit tangent ``edge[i]``),
+    ``cos[i]`` the cosine between the two. A tab has section planes only when
+    the sweep runs well across the edge at every section, ``|edge . sweep| <=
+    _PLANAR_MAX_COS``, and no plane is tilted far from across the edge, ``|cos| >=
+    0.5`` (a tab sliding in lengthwise has none).
     """
-    edge = _along(tab.mean(axis=(1, 2)))                          # (A, 3)
+    edge = _along(centre, first, last)
     edge /= np.linalg.norm(edge, axis=1, keepdims=True)
-    if np.abs(edge @ sweep).max() > _PLANAR_MAX_COS:
-        return None
-    thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)             # (A, 3)
+    thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)
     m = cross(sweep, thick)
     m /= np.linalg.norm(m, axis=1, keepdims=True)
-    m *= np.sign(np.einsum("ij,ij->i", m, edge))[:, None]
-    if np.einsum("ij,ij->i", m, edge).min() < 0.5:
-        return None
-    return m
+    cos = np.einsum("ij,ij->i", m, edge)
+    m *= np.sign(cos)[:, None]
+    return m, edge, cos
 
 
-def _onto_planes(tab, planes):
-    """Move every tab vertex along the edge onto its section's plane.
+def _onto_planes(tab, centre, planes, first, last):
+    """Move every tab vertex along the edge onto its section's plane (through the
+    section's ``centre``; the tabs' sections are the runs first[k] .. last[k]).
 
     The step is along the lattice's edge direction (so the vertex stays on
     the tab's faces to first order), then the vertex is snapped exactly onto
     the plane; the departure from the curved faces is of second order in the
     step, far below the chord tolerance for the small tilts involved.
     """
-    centre = tab.mean(axis=(1, 2))                                 # (A, 3)
-    along = _along(tab)                                            # (A, 2, 2, 3)
+    along = _along(tab, first, last)                               # (A, 2, 2, 3)
     m = planes[:, None, None, :]
     off = np.einsum("...i,...i->...", tab - centre[:, None, None, :], m)
     step = off / np.einsum("...i,...i->...", along, m)

@@ -233,7 +233,17 @@ def orient_resting(V: np.ndarray, F: np.ndarray, bed, frame: dict | None = None,
     cos_flat = np.cos(np.radians(FLAT_DEGREES))
     sin_over = np.sin(np.radians(OVERHANG_DEGREES))
     cands = []
-    for k, n in enumerate(normals[:MAX_REST_CANDIDATES]):
+    # the largest hull faces, and the hull face nearest each of the unit's own faces: a
+    # curved face's hull is many small faces, which can all rank below the largest few
+    # (more hull faces on a unit's back, e.g. around its pocket, pushed a unit's flat
+    # bottom out of the first ones, and it was stood on a worse face)
+    ks = list(range(min(len(normals), MAX_REST_CANDIDATES)))
+    for name in sorted(frame or {}):
+        k = int(np.argmax(normals @ np.asarray(frame[name], dtype=np.float64)))
+        if k not in ks:
+            ks.append(k)
+    for k in ks:
+        n = normals[k]
         R = _rotation_to_down(n)
         z = cen @ R[2]
         z0 = float((V @ R[2]).min())

@@ -88,6 +88,34 @@ def test_resting_face_of_a_slab_with_a_pocket():
     assert "front" in o.why
 
 
+def test_the_units_own_faces_are_tried_whatever_the_hull_face_ranking(monkeypatch):
+    """The resting faces tried are the largest hull faces and the hull face nearest each of
+    the unit's named faces: a curved wall's unit has a hull of many small faces, and its
+    flat bottom once ranked below the first MAX_REST_CANDIDATES (it was stood on a worse
+    face). Here only the largest hull face is ranked in: a slab whose back (with the
+    pocket, overhanging when it faces down) is larger than its front still prints on its
+    front."""
+    import manifold3d as m3
+
+    from brickwork.job import orientation
+
+    # a frustum: back 60 x 40 at z = 10, front 50 x 30 at z = 0 (so the back is the largest face)
+    pts = [[x, y, 10.0] for x in (0.0, 60.0) for y in (0.0, 40.0)] + \
+          [[x, y, 0.0] for x in (5.0, 55.0) for y in (5.0, 35.0)]
+    slab = m3.Manifold.hull_points(pts)
+    pocket = m3.Manifold.cube([30.0, 16.0, 5.0]).translate([15.0, 12.0, 5.01])
+    mesh = (slab - pocket).to_mesh()
+    V, F = np.asarray(mesh.vert_properties)[:, :3].astype(float), np.asarray(mesh.tri_verts).astype(int)
+    frame = {"front": np.array([0, 0, -1.0]), "back": np.array([0, 0, 1.0]), "left": np.array([-1.0, 0, 0]),
+             "right": np.array([1.0, 0, 0]), "bottom": np.array([0, -1.0, 0]), "top": np.array([0, 1.0, 0])}
+    monkeypatch.setattr(orientation, "MAX_REST_CANDIDATES", 1)
+    o = orient_resting(V, F, (250, 210, 220), frame)
+    assert o.face == "front" and o.overhang_area == pytest.approx(0.0, abs=1e-6)
+    assert o.extents == pytest.approx([60, 40, 10], abs=1e-6)
+    # without the unit's faces (no frame) only the largest hull face, the back, is tried
+    assert orient_resting(V, F, (250, 210, 220), None).overhang_area > 100.0
+
+
 @pytest.mark.parametrize("printer", ["zprinter-400", "prusa-mk4", "generic-resin", "concrete-gantry"])
 def test_built_units_lie_inside_the_bed(built, printer):
     from brickwork.export.stl import read_stl

@@ -177,15 +177,34 @@ def _engraved_pocket(model, row, col, pk, cs, name):
     margin = 1e-3 * min(xs[1] - xs[0], ys[1] - ys[0])
     if lo[0] < xs[0] + margin or lo[1] < ys[0] + margin or hi[0] > xs[1] - margin or hi[1] > ys[1] - margin:
         return None
-    v, f = engraved_block(rings, (xs[0], ys[0], xs[1], ys[1]), depth, pk.t_top - pk.t_floor)
     edge = _label_edge(model, row, col)
-    e = v[f] - v[np.roll(f, 1, axis=1)]
-    if np.einsum("...i,...i->...", e, e).max() <= edge * edge:
-        # short enough as it is (small pockets, flat or gently curved units): its vertices
-        # warped before it becomes a solid, instead of refining and warping the solid
-        return _manifold(_label_warp(model, frame, pk.t_floor - depth)(v), f, name, "pocket with the label")
+    v, f = engraved_block(rings, (xs[0], ys[0], xs[1], ys[1]), depth, pk.t_top - pk.t_floor, edge)
+    warp = _label_warp(model, frame, pk.t_floor - depth)
+    w = warp(v)
+    if _chords_within(warp, v, w, f, model.design.unit.chord_tolerance):
+        # bent as it is, it follows the unit within the chord tolerance (the box is divided
+        # at the lattice step; the floor's triangles between the rim and the letters are
+        # measured): no refinement, one constructor of the bent vertices
+        return _manifold(w, f, name, "pocket with the label")
     solid = _manifold(v, f, name, "pocket with the label")
     return _warped(model, row, col, frame, solid, pk.t_floor - depth, name, "pocket with the label")
+
+
+def _chords_within(warp, v, w, f, tol: float) -> bool:
+    """Whether the level triangles of ``f`` (all three corners at one z: the floor, the
+    top, the letters' bottoms) of the flat mesh ``v``, bent by ``warp`` (``w`` = warp(v)),
+    lie within ``tol`` of the offset surfaces they stand for: measured at every edge's
+    midpoint and every triangle's centroid, as the check measures the unit's faces.
+    (The upright walls are ruled along the offset direction, as a block's sides are.)"""
+    z = v[f, 2]
+    f = f[(z[:, 0] == z[:, 1]) & (z[:, 1] == z[:, 2])]
+    a, b, c = f[:, 0], f[:, 1], f[:, 2]
+    flat = np.concatenate([0.5 * (v[a] + v[b]), 0.5 * (v[b] + v[c]), 0.5 * (v[c] + v[a]),
+                           (v[a] + v[b] + v[c]) / 3.0])
+    chord = np.concatenate([0.5 * (w[a] + w[b]), 0.5 * (w[b] + w[c]), 0.5 * (w[c] + w[a]),
+                            (w[a] + w[b] + w[c]) / 3.0])
+    d = warp(flat) - chord
+    return float(np.einsum("ij,ij->i", d, d).max()) <= tol * tol
 
 
 def _label_area_folds(model, pk) -> bool:

@@ -87,7 +87,7 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     return [np.ascontiguousarray(q) for q in out], scale * th
 
 
-def engraved_block(rings, box, depth: float, height: float):
+def engraved_block(rings, box, depth: float, height: float, step: float = np.inf):
     """Closed mesh of a block with text engraved into its floor, built directly (no boolean).
 
     The block is ``box`` = (x0, y0, x1, y1) from z = ``depth`` (its floor) to
@@ -98,6 +98,11 @@ def engraved_block(rings, box, depth: float, height: float):
     floor exactly, where a label solid crossing the pocket floor would leave the
     boolean to find (and triangulate) every crossing.
 
+    The box's rim is divided into equal segments no longer than ``step`` along x and y,
+    its top into a grid of them and its walls into upright quads, so that a block later
+    bent onto a curved unit needs no refinement there (only the floor's triangles, between
+    the rim and the letters, may still have longer edges in x, y).
+
     Returns (vertices (n, 3), triangles (m, 3)), outward-facing.
     """
     from manifold3d import triangulate
@@ -107,35 +112,51 @@ def engraved_block(rings, box, depth: float, height: float):
     n = sum(sizes)
     g = np.concatenate(rings)                                   # (n, 2)
     x0, y0, x1, y1 = box
-    rect = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+    nx = max(1, int(np.ceil((x1 - x0) / step)))
+    ny = max(1, int(np.ceil((y1 - y0) / step)))
+    xs, ys = np.linspace(x0, x1, nx + 1), np.linspace(y0, y1, ny + 1)
+    # the rim, counter-clockwise from (x0, y0): bottom, right, top, left side
+    rim = np.concatenate([
+        np.column_stack([xs[:-1], np.full(nx, y0)]),
+        np.column_stack([np.full(ny, x1), ys[:-1]]),
+        np.column_stack([xs[:0:-1], np.full(nx, y1)]),
+        np.column_stack([np.full(ny, x0), ys[:0:-1]]),
+    ])
+    k = len(rim)
     top = depth + height
+    X, Y = np.meshgrid(xs, ys, indexing="ij")                   # the top's grid, (nx+1, ny+1)
     verts = np.concatenate([
         np.column_stack([g, np.zeros(n)]),                      # letters' bottoms: 0 .. n-1
         np.column_stack([g, np.full(n, depth)]),                # letters on the floor: n .. 2n-1
-        np.column_stack([rect, np.full(4, depth)]),             # floor corners: 2n .. 2n+3
-        np.column_stack([rect, np.full(4, top)]),               # top corners: 2n+4 .. 2n+7
+        np.column_stack([rim, np.full(k, depth)]),              # floor's rim: 2n .. 2n+k-1
+        np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, top)]),   # top grid: 2n+k ..
     ])
     # each ring's edges i -> next(i); the solid lies to the left of every edge
     starts = np.cumsum([0] + sizes[:-1])
     i = np.arange(n)
     nxt = i + 1
-    for s, k in zip(starts, sizes):
-        nxt[s + k - 1] = s
+    for s, m in zip(starts, sizes):
+        nxt[s + m - 1] = s
     tris = [triangulate(rings)[:, ::-1]]                       # letters' bottoms, facing -z
     tris += [np.column_stack([i, nxt, nxt + n]), np.column_stack([i, nxt + n, i + n])]   # letters' walls
-    # the floor: the box with the letters as holes (rings reversed), facing -z
-    holes = [r[::-1] for r in rings]
-    floor = triangulate([rect] + holes)
-    # polygon point k of triangulate's numbering -> vertex: the rectangle, then each
-    # reversed ring, whose point j is the ring's point (k - 1 - j)
-    index = np.empty(4 + n, dtype=np.int64)
-    index[:4] = 2 * n + np.arange(4)
-    for s, k in zip(starts, sizes):
-        index[4 + s:4 + s + k] = n + s + (k - 1 - np.arange(k))
+    # the floor: the rim with the letters as holes (rings reversed), facing -z; polygon
+    # point j of triangulate's numbering -> vertex: the rim's, then each reversed ring's,
+    # whose point q is the ring's point (m - 1 - q)
+    floor = triangulate([rim] + [r[::-1] for r in rings])
+    index = np.empty(k + n, dtype=np.int64)
+    index[:k] = 2 * n + np.arange(k)
+    for s, m in zip(starts, sizes):
+        index[k + s:k + s + m] = n + s + (m - 1 - np.arange(m))
     tris.append(index[floor][:, ::-1])
-    c = 2 * n + np.arange(4)
+    # the top grid's vertex of rim point j (same x, y): its (ix, iy) in the grid
+    ix = np.concatenate([np.arange(nx), np.full(ny, nx), np.arange(nx, 0, -1), np.zeros(ny, int)])
+    iy = np.concatenate([np.zeros(nx, int), np.arange(ny), np.full(nx, ny), np.arange(ny, 0, -1)])
+    base = 2 * n + k
+    c = 2 * n + np.arange(k)
     cn = np.roll(c, -1)
-    tris += [np.column_stack([c, cn, cn + 4]), np.column_stack([c, cn + 4, c + 4])]     # box walls
-    t = c + 4
-    tris.append(np.array([[t[0], t[1], t[2]], [t[0], t[2], t[3]]]))                   # box top, +z
+    up = base + ix * (ny + 1) + iy
+    upn = np.roll(up, -1)
+    tris += [np.column_stack([c, cn, upn]), np.column_stack([c, upn, up])]            # walls
+    q = base + (np.arange(nx)[:, None] * (ny + 1) + np.arange(ny)[None, :]).ravel()   # top quads, +z
+    tris += [np.column_stack([q, q + ny + 1, q + ny + 2]), np.column_stack([q, q + ny + 2, q + 1])]
     return verts, np.concatenate(tris).astype(np.int64)

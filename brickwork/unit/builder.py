@@ -170,14 +170,13 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     if not on_shared.any():
         return v32
     tris = np.nonzero(on_shared)[0]
-    verts = f[tris]                       # (k, 3)
-    src = tri_src[tris]
-    pair_v = verts.ravel()
-    pair_t = np.repeat(src, 3)
-    # skip original lattice vertices (they are shared exactly)
-    key = np.ascontiguousarray(body_v).view(np.dtype((np.void, 24))).ravel()
-    vk = np.ascontiguousarray(v64[pair_v]).view(np.dtype((np.void, 24))).ravel()
-    keep = ~np.isin(vk, key)
+    pair_v = f[tris].ravel()
+    pair_t = np.repeat(tri_src[tris], 3)
+    # skip original lattice vertices (they are shared exactly); tested once per vertex
+    used = np.unique(pair_v)
+    lattice = np.zeros(len(v64), dtype=bool)
+    lattice[used] = _same_rows(v64[used], body_v)
+    keep = ~lattice[pair_v]
     pair_v, pair_t = pair_v[keep], pair_t[keep]
     if len(pair_v) == 0:
         return v32
@@ -192,14 +191,26 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
         # move each offending vertex inwards, against the mean normal of all the
         # shared faces it lies on, by a growing number of float32 steps, then
         # round to nearest (per-axis ulp steps would skew the direction)
-        idx = np.unique(pair_v[bad])
-        mine = np.isin(pair_v, idx)
+        moving = np.zeros(len(v64), dtype=bool)
+        moving[pair_v[bad]] = True
+        idx = np.nonzero(moving)[0]                  # the offending vertices, sorted
+        slot = np.cumsum(moving) - 1                 # a vertex's row in idx
+        mine = moving[pair_v]
         push = np.zeros((len(idx), 3))
-        np.add.at(push, np.searchsorted(idx, pair_v[mine]), n[mine])
+        np.add.at(push, slot[pair_v[mine]], n[mine])
         push /= np.linalg.norm(push, axis=1, keepdims=True)
         ulp = np.spacing(np.abs(v64[idx]).max(axis=1).astype(np.float32)).astype(np.float64)
         v32[idx] = (v64[idx] - push * (step * ulp)[:, None]).astype(np.float32)
     raise _Pinched("float32 rounding could not keep every interface vertex inside the unit")
+
+
+def _same_rows(a, b):
+    """Which rows of ``a`` (k, 3) float64 are bit for bit a row of ``b`` (n, 3) float64."""
+    row = np.dtype((np.void, 24))
+    ka = np.ascontiguousarray(a).view(row).ravel()
+    kb = np.sort(np.ascontiguousarray(b).view(row).ravel())
+    at = np.minimum(np.searchsorted(kb, ka), len(kb) - 1)
+    return kb[at] == ka
 
 
 # Notch constructions tried in turn, as (overlap of the hull pieces, extra

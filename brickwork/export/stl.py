@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from brickwork.errors import OutputError
+from brickwork.surfaces.base import cross
 
 HEADER = b"brickwork binary STL".ljust(80, b" ")
 
@@ -23,14 +24,20 @@ _RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr
 assert _RECORD.itemsize == 50
 
 
-def _normals(tri: np.ndarray) -> np.ndarray:
-    """Unit normals of (m, 3, 3) float64 triangles; zero for degenerate ones."""
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    length = np.linalg.norm(n, axis=1)
-    out = np.zeros_like(n)
-    ok = length > 0
-    out[ok] = n[ok] / length[ok, None]
-    return out
+def _norms(n: np.ndarray) -> np.ndarray:
+    """Lengths of (m, 3) vectors: ``np.linalg.norm(n, axis=1)`` bit for bit (the same squares
+    summed in the same order), without its slow reduction over rows of three."""
+    x, y, z = n[:, 0], n[:, 1], n[:, 2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
+def _normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Unit normals of the triangles ``f`` (m, 3) of float64 vertices ``v``; zero for
+    degenerate ones."""
+    a, b, c = (v.take(f[:, i], axis=0) for i in range(3))   # take: a plain gather, unlike v[f]
+    n = cross(b - a, c - a)
+    length = _norms(n)
+    return np.divide(n, length[:, None], out=np.zeros_like(n), where=(length > 0)[:, None])
 
 
 def write_stl(path, vertices_f32, faces) -> None:
@@ -69,10 +76,10 @@ def write_stl(path, vertices_f32, faces) -> None:
     if not np.isfinite(v).all():
         raise ValueError("vertices contain NaN or infinity")
 
-    tri32 = v[f.astype(np.int64)]                         # (m, 3, 3) float32
+    f = f.astype(np.int64, copy=False)
     rec = np.zeros(len(f), dtype=_RECORD)
-    rec["vertices"] = tri32
-    rec["normal"] = _normals(tri32.astype(np.float64)).astype(np.float32)
+    rec["vertices"] = v.take(f, axis=0)                  # (m, 3, 3) float32
+    rec["normal"] = _normals(v.astype(np.float64), f).astype(np.float32)
     data = HEADER + np.uint32(len(f)).astype("<u4").tobytes() + rec.tobytes()
     try:
         with open(path, "wb") as fh:

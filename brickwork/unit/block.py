@@ -36,7 +36,7 @@ def _grid_tris(idx: np.ndarray, flip: bool) -> np.ndarray:
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Volume enclosed by a closed, consistently oriented mesh (positive if outward)."""
-    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    a, b, c = (vertices.take(faces[:, i], axis=0) for i in range(3))   # take: v[idx] is slower
     return float(np.einsum("ij,ij->i", a, cross(b, c)).sum() / 6.0)
 
 
@@ -93,7 +93,7 @@ def _fold(v: np.ndarray, q: np.ndarray, sign: float, outward: bool) -> np.ndarra
     inward along the diagonal 0-2, so the other diagonal (1-3) folds it
     outward. Planar quads keep the diagonal 0-2.
     """
-    q0, q1, q2, q3 = (v[q[:, i]] for i in range(4))
+    q0, q1, q2, q3 = (v.take(q[:, i], axis=0) for i in range(4))
     h = sign * np.einsum("ij,ij->i", q3 - q0, cross(q1 - q0, q2 - q0))
     swap = (h > 0) if outward else (h < 0)
     t1 = np.where(swap[:, None], q[:, [1, 2, 3]], q[:, [0, 1, 2]])
@@ -126,7 +126,7 @@ def block_mesh(x: np.ndarray, fold: str | None = None):
     A, B, C, _ = x.shape
     f, tg, used = _topology(A, B, C)
     flat = x.reshape(-1, 3)
-    v = np.ascontiguousarray(flat if used is None else flat[used], dtype=np.float64)
+    v = np.ascontiguousarray(flat if used is None else flat.take(used, axis=0), dtype=np.float64)
     inside_out = signed_volume(v, f) < 0
     if fold is not None:
         f = _fold(v, _quads(A, B, C), -1.0 if inside_out else 1.0, fold == "out")

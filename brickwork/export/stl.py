@@ -110,14 +110,16 @@ def merge_points(pts32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(pts) == 0:
         return np.zeros((0, 3), np.float32), np.zeros(0, np.int64)
     order = np.lexsort((pts[:, 2], pts[:, 1], pts[:, 0]))
-    s = pts[order]
+    s = pts.take(order, axis=0)      # take, compress: plain copies (fancy indexing of rows is slower)
     new = np.empty(len(s), dtype=bool)
     new[0] = True
-    np.any(s[1:] != s[:-1], axis=1, out=new[1:])
+    d = s[1:] != s[:-1]
+    np.logical_or(d[:, 0], d[:, 1], out=new[1:])
+    new[1:] |= d[:, 2]
     group = np.cumsum(new) - 1
     inverse = np.empty(len(pts), dtype=np.int64)
     inverse[order] = group
-    return s[new], inverse
+    return s.compress(new, axis=0), inverse
 
 
 def read_stl(path) -> tuple[np.ndarray, np.ndarray]:

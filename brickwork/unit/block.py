@@ -70,9 +70,10 @@ def _topology(A: int, B: int, C: int):
 
 
 @lru_cache(maxsize=512)
-def _quads(A: int, B: int, C: int) -> np.ndarray:
-    """(m/2, 4) corners of every quad of the block's faces, in the cyclic order of
-    the triangles of :func:`_topology`, whose diagonal is corner 0 - corner 2."""
+def _quads(A: int, B: int, C: int):
+    """Every quad of the block's faces: (m/2, 4) corners, in the cyclic order of the
+    triangles of :func:`_topology`, whose diagonal is corner 0 - corner 2, and its two
+    splittings, (m/2, 2, 3) triangles each: along that diagonal and along 1 - 3."""
     f = _topology(A, B, C)[0]
     t1, t2 = f[0::2], f[1::2]
     k = np.arange(len(t1))[:, None]
@@ -81,24 +82,27 @@ def _quads(A: int, B: int, C: int) -> np.ndarray:
     r2 = t2[k, (np.argmin((t2[:, :, None] == t1[:, None, :]).any(2), axis=1)[:, None] + [0, 1, 2]) % 3]
     # r1 = (o1, sa, sb), r2 = (o2, sb, sa): the quad is sa o2 sb o1
     q = np.stack([r1[:, 1], r2[:, 0], r1[:, 2], r1[:, 0]], axis=1)
-    q.flags.writeable = False
-    return q
+    split02 = np.stack([q[:, [0, 1, 2]], q[:, [0, 2, 3]]], axis=1)
+    split13 = np.stack([q[:, [1, 2, 3]], q[:, [1, 3, 0]]], axis=1)
+    for a in (q, split02, split13):
+        a.flags.writeable = False
+    return q, split02, split13
 
 
-def _fold(v: np.ndarray, q: np.ndarray, sign: float, outward: bool) -> np.ndarray:
-    """Triangles splitting every quad ``q`` (corners in cyclic order, outward when
-    ``sign`` > 0) along the diagonal that folds it out of (or into) the block.
+def _fold(v: np.ndarray, quads, sign: float, outward: bool) -> np.ndarray:
+    """Triangles splitting every quad of ``quads`` (:func:`_quads`: corners in cyclic
+    order, outward when ``sign`` > 0) along the diagonal that folds it out of (or into)
+    the block.
 
     A quad whose fourth corner lies above the plane of its first three folds
     inward along the diagonal 0-2, so the other diagonal (1-3) folds it
     outward. Planar quads keep the diagonal 0-2.
     """
+    q, split02, split13 = quads
     q0, q1, q2, q3 = (v.take(q[:, i], axis=0) for i in range(4))
     h = sign * np.einsum("ij,ij->i", q3 - q0, cross(q1 - q0, q2 - q0))
     swap = (h > 0) if outward else (h < 0)
-    t1 = np.where(swap[:, None], q[:, [1, 2, 3]], q[:, [0, 1, 2]])
-    t2 = np.where(swap[:, None], q[:, [1, 3, 0]], q[:, [0, 2, 3]])
-    return np.stack([t1, t2], axis=1).reshape(-1, 3)
+    return np.where(swap[:, None, None], split13, split02).reshape(-1, 3)
 
 
 def block_mesh(x: np.ndarray, fold: str | None = None):

@@ -169,22 +169,24 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     on_shared = (tri_src >= 0) & shared[np.maximum(tri_src, 0)]
     if not on_shared.any():
         return v32
-    tris = np.nonzero(on_shared)[0]
-    pair_v = f[tris].ravel()
-    pair_t = np.repeat(tri_src[tris], 3)
+    # (take: a plain gather of rows, faster than fancy indexing)
+    tris = np.flatnonzero(on_shared)
+    pair_v = f.take(tris, axis=0).ravel()
+    pair_t = np.repeat(tri_src.take(tris), 3)
     # skip original lattice vertices (they are shared exactly); tested once per vertex
-    used = np.unique(pair_v)
     lattice = np.zeros(len(v64), dtype=bool)
-    lattice[used] = _same_rows(v64[used], body_v)
+    lattice[pair_v] = True
+    used = np.flatnonzero(lattice)
+    lattice[used] = _same_rows(v64.take(used, axis=0), body_v)
     keep = ~lattice[pair_v]
     pair_v, pair_t = pair_v[keep], pair_t[keep]
     if len(pair_v) == 0:
         return v32
-    c = body_v.astype(np.float32).astype(np.float64)[body_f[pair_t]]  # (k, 3, 3)
+    c = body_v.astype(np.float32).astype(np.float64).take(body_f.take(pair_t, axis=0), axis=0)  # (k, 3, 3)
     n = cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     for step in range(1, 33):
-        dist = np.einsum("ij,ij->i", v32[pair_v].astype(np.float64) - c[:, 0], n)
+        dist = np.einsum("ij,ij->i", v32.take(pair_v, axis=0).astype(np.float64) - c[:, 0], n)
         bad = dist > 0
         if not bad.any():
             return v32

@@ -16,7 +16,7 @@ from ..export.stl import merge_points
 from ..lengths import factor
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
-from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, cross, signed_volume
+from .block import A_MAX, A_MIN, B_MAX, B_MIN, C_MAX, block_mesh, cross, signed_volume
 from .connectors import (insertion_direction, joint, joints, notch_lattice, notch_pieces, protrusion,
                          tab_root)
 from .label import fit_label
@@ -150,11 +150,11 @@ def _label_area_folds(model, pk) -> bool:
 
 
 def _shared_mask(model, row, col, tags):
-    shared = np.zeros(len(tags), dtype=bool)
+    """Which body triangles (by their face tags) lie on a side the unit shares with a neighbour."""
+    on = np.zeros(C_MAX + 1, dtype=bool)
     for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN), ("above", B_MAX)):
-        if model.neighbour(row, col, side) is not None:
-            shared |= tags == tag
-    return shared
+        on[tag] = model.neighbour(row, col, side) is not None
+    return on[tags]
 
 
 def _round_directed(v64, f, tri_src, body_v, body_f, shared):

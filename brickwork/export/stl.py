@@ -16,6 +16,7 @@ import numpy as np
 
 from brickwork.errors import OutputError
 from brickwork.surfaces.base import cross
+from brickwork.unit.block import row_norms
 
 HEADER = b"brickwork binary STL".ljust(80, b" ")
 
@@ -24,19 +25,12 @@ _RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr
 assert _RECORD.itemsize == 50
 
 
-def _norms(n: np.ndarray) -> np.ndarray:
-    """Lengths of (m, 3) vectors: ``np.linalg.norm(n, axis=1)`` bit for bit (the same squares
-    summed in the same order), without its slow reduction over rows of three."""
-    x, y, z = n[:, 0], n[:, 1], n[:, 2]
-    return np.sqrt(x * x + y * y + z * z)
-
-
 def _normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Unit normals of the triangles ``f`` (m, 3) of float64 vertices ``v``; zero for
     degenerate ones."""
     a, b, c = (v.take(f[:, i], axis=0) for i in range(3))   # take: a plain gather, unlike v[f]
     n = cross(b - a, c - a)
-    length = _norms(n)
+    length = row_norms(n)
     return np.divide(n, length[:, None], out=np.zeros_like(n), where=(length > 0)[:, None])
 
 

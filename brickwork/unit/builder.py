@@ -16,7 +16,7 @@ from ..export.stl import merge_points
 from ..lengths import factor
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
-from .block import A_MAX, A_MIN, B_MAX, B_MIN, C_MAX, block_mesh, cross, signed_volume
+from .block import A_MAX, A_MIN, B_MAX, B_MIN, C_MAX, block_mesh, cross, row_norms, signed_volume
 from .connectors import (insertion_direction, joint, joints, notch_lattice, notch_pieces, protrusion,
                          tab_root)
 from .label import fit_label
@@ -182,11 +182,16 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     pair_v, pair_t = pair_v[keep], pair_t[keep]
     if len(pair_v) == 0:
         return v32
-    c = body_v.astype(np.float32).astype(np.float64).take(body_f.take(pair_t, axis=0), axis=0)  # (k, 3, 3)
+    # the (rounded) plane of every shared body triangle, once, then one per pair
+    planes = np.flatnonzero(shared)
+    row_of = np.cumsum(shared) - 1
+    c = body_v.astype(np.float32).astype(np.float64).take(body_f.take(planes, axis=0), axis=0)  # (s, 3, 3)
     n = cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n /= row_norms(n)[:, None]
+    at = row_of.take(pair_t)
+    c0, n = c[:, 0].take(at, axis=0), n.take(at, axis=0)
     for step in range(1, 33):
-        dist = np.einsum("ij,ij->i", v32.take(pair_v, axis=0).astype(np.float64) - c[:, 0], n)
+        dist = np.einsum("ij,ij->i", v32.take(pair_v, axis=0).astype(np.float64) - c0, n)
         bad = dist > 0
         if not bad.any():
             return v32
@@ -200,7 +205,7 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
         mine = moving[pair_v]
         push = np.zeros((len(idx), 3))
         np.add.at(push, slot[pair_v[mine]], n[mine])
-        push /= np.linalg.norm(push, axis=1, keepdims=True)
+        push /= row_norms(push)[:, None]
         ulp = np.spacing(np.abs(v64[idx]).max(axis=1).astype(np.float32)).astype(np.float64)
         v32[idx] = (v64[idx] - push * (step * ulp)[:, None]).astype(np.float32)
     raise _Pinched("float32 rounding could not keep every interface vertex inside the unit")

@@ -35,9 +35,9 @@ def _grid_tris(idx: np.ndarray, flip: bool) -> np.ndarray:
 
 
 def row_norms(n: np.ndarray) -> np.ndarray:
-    """Lengths of (m, 3) vectors: ``np.linalg.norm(n, axis=1)`` bit for bit (the same squares
-    summed in the same order), without its slow reduction over rows of three."""
-    x, y, z = n[:, 0], n[:, 1], n[:, 2]
+    """Lengths of (..., 3) vectors: ``np.linalg.norm(n, axis=-1)`` bit for bit (the same
+    squares summed in the same order), without its slow reduction over rows of three."""
+    x, y, z = n[..., 0], n[..., 1], n[..., 2]
     return np.sqrt(x * x + y * y + z * z)
 
 

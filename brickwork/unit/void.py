@@ -31,6 +31,9 @@ class Pocket:
     t_top: float         # t of the pocket top (beyond the back face)
     width: float         # mm, along u at the floor
     height: float        # mm, along v at the floor
+    # (|grad u|, |grad v|) at the box's centre on the floor, which limit width and height
+    # (the label is mapped with them); None when the box is empty
+    centre_gradients: tuple | None = None
 
 
 def _edge_length(model, row, col, along_u):
@@ -86,6 +89,7 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
         pu0, pu1, pv0, pv1 = _clear_of_folds(model, pu0, pu1, pv0, pv1)
     w = width - inset["left"] - inset["right"]
     h = height - inset["bottom"] - inset["top"]
+    centre = None
     if pu1 > pu0 and pv1 > pv0:
         # the label is laid out in mm around the box's centre and mapped with the gradients
         # there (builder._label_solid): the room it has is the box's parameter span at that
@@ -93,8 +97,9 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
         # slowest), that is less than the metric estimate, and a label sized by the latter
         # ran past the pocket's walls (sealed cavities under the floor).
         gc_u, gc_v = model.shell.gradient_norms(0.5 * (pu0 + pu1), 0.5 * (pv0 + pv1), t_floor)
-        w = min(w, (pu1 - pu0) / float(gc_u))
-        h = min(h, (pv1 - pv0) / float(gc_v))
+        centre = (float(gc_u), float(gc_v))
+        w = min(w, (pu1 - pu0) / centre[0])
+        h = min(h, (pv1 - pv0) / centre[1])
     if void and (pu1 <= pu0 or pv1 <= pv0 or min(w, h) < 2 * wall):
         raise DesignError(
             "unit.void",
@@ -104,7 +109,7 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
             "rows/columns, or a smaller void_ratio",
         )
     top = offset_reach(T, d.unit.chord_tolerance)
-    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0))
+    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0), centre)
 
 
 def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:

@@ -16,7 +16,7 @@ from ..export.stl import merge_points
 from ..lengths import factor
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
-from .block import A_MAX, A_MIN, B_MAX, B_MIN, block_mesh, cross, signed_volume
+from .block import A_MAX, A_MIN, B_MAX, B_MIN, C_MAX, block_mesh, cross, row_norms, signed_volume
 from .connectors import (insertion_direction, joint, joints, notch_lattice, notch_pieces, protrusion,
                          tab_root)
 from .label import engraved_block, fit_label
@@ -218,11 +218,11 @@ def _label_area_folds(model, pk) -> bool:
 
 
 def _shared_mask(model, row, col, tags):
-    shared = np.zeros(len(tags), dtype=bool)
+    """Which body triangles (by their face tags) lie on a side the unit shares with a neighbour."""
+    on = np.zeros(C_MAX + 1, dtype=bool)
     for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN), ("above", B_MAX)):
-        if model.neighbour(row, col, side) is not None:
-            shared |= tags == tag
-    return shared
+        on[tag] = model.neighbour(row, col, side) is not None
+    return on[tags]
 
 
 def _round_directed(v64, f, tri_src, body_v, body_f, shared):
@@ -237,37 +237,55 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     on_shared = (tri_src >= 0) & shared[np.maximum(tri_src, 0)]
     if not on_shared.any():
         return v32
-    tris = np.nonzero(on_shared)[0]
-    verts = f[tris]                       # (k, 3)
-    src = tri_src[tris]
-    pair_v = verts.ravel()
-    pair_t = np.repeat(src, 3)
-    # skip original lattice vertices (they are shared exactly)
-    key = np.ascontiguousarray(body_v).view(np.dtype((np.void, 24))).ravel()
-    vk = np.ascontiguousarray(v64[pair_v]).view(np.dtype((np.void, 24))).ravel()
-    keep = ~np.isin(vk, key)
+    # (take: a plain gather of rows, faster than fancy indexing)
+    tris = np.flatnonzero(on_shared)
+    pair_v = f.take(tris, axis=0).ravel()
+    pair_t = np.repeat(tri_src.take(tris), 3)
+    # skip original lattice vertices (they are shared exactly); tested once per vertex
+    lattice = np.zeros(len(v64), dtype=bool)
+    lattice[pair_v] = True
+    used = np.flatnonzero(lattice)
+    lattice[used] = _same_rows(v64.take(used, axis=0), body_v)
+    keep = ~lattice[pair_v]
     pair_v, pair_t = pair_v[keep], pair_t[keep]
     if len(pair_v) == 0:
         return v32
-    c = body_v.astype(np.float32).astype(np.float64)[body_f[pair_t]]  # (k, 3, 3)
+    # the (rounded) plane of every shared body triangle, once, then one per pair
+    planes = np.flatnonzero(shared)
+    row_of = np.cumsum(shared) - 1
+    c = body_v.astype(np.float32).astype(np.float64).take(body_f.take(planes, axis=0), axis=0)  # (s, 3, 3)
     n = cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n /= row_norms(n)[:, None]
+    at = row_of.take(pair_t)
+    c0, n = c[:, 0].take(at, axis=0), n.take(at, axis=0)
     for step in range(1, 33):
-        dist = np.einsum("ij,ij->i", v32[pair_v].astype(np.float64) - c[:, 0], n)
+        dist = np.einsum("ij,ij->i", v32.take(pair_v, axis=0).astype(np.float64) - c0, n)
         bad = dist > 0
         if not bad.any():
             return v32
         # move each offending vertex inwards, against the mean normal of all the
         # shared faces it lies on, by a growing number of float32 steps, then
         # round to nearest (per-axis ulp steps would skew the direction)
-        idx = np.unique(pair_v[bad])
-        mine = np.isin(pair_v, idx)
+        moving = np.zeros(len(v64), dtype=bool)
+        moving[pair_v[bad]] = True
+        idx = np.nonzero(moving)[0]                  # the offending vertices, sorted
+        slot = np.cumsum(moving) - 1                 # a vertex's row in idx
+        mine = moving[pair_v]
         push = np.zeros((len(idx), 3))
-        np.add.at(push, np.searchsorted(idx, pair_v[mine]), n[mine])
-        push /= np.linalg.norm(push, axis=1, keepdims=True)
+        np.add.at(push, slot[pair_v[mine]], n[mine])
+        push /= row_norms(push)[:, None]
         ulp = np.spacing(np.abs(v64[idx]).max(axis=1).astype(np.float32)).astype(np.float64)
         v32[idx] = (v64[idx] - push * (step * ulp)[:, None]).astype(np.float32)
     raise _Pinched("float32 rounding could not keep every interface vertex inside the unit")
+
+
+def _same_rows(a, b):
+    """Which rows of ``a`` (k, 3) float64 are bit for bit a row of ``b`` (n, 3) float64."""
+    row = np.dtype((np.void, 24))
+    ka = np.ascontiguousarray(a).view(row).ravel()
+    kb = np.sort(np.ascontiguousarray(b).view(row).ravel())
+    at = np.minimum(np.searchsorted(kb, ka), len(kb) - 1)
+    return kb[at] == ka
 
 
 # Notch constructions tried in turn, as (overlap of the hull pieces, extra

@@ -121,7 +121,8 @@ def _label_frame(model, pk):
     Read from the back: looking against the offset direction, +u is to the right when the
     offset follows the normal; mirrored (sx < 0) when it is flipped."""
     uc, vc = 0.5 * (pk.u0 + pk.u1), 0.5 * (pk.v0 + pk.v1)
-    gu, gv = model.shell.gradient_norms(uc, vc, pk.t_floor)
+    # the gradients pocket_region measured there (the same evaluation)
+    gu, gv = pk.centre_gradients or model.shell.gradient_norms(uc, vc, pk.t_floor)
     return uc, vc, float(gu) * (1.0 if model.sign > 0 else -1.0), float(gv)
 
 

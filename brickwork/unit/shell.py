@@ -62,7 +62,10 @@ class Shell:
 
     def gradient_norms(self, u, v, t):
         """(|grad u|, |grad v|) at X(u, v, t): parameter change per millimetre across u / v faces."""
-        u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
+        # the surface at (u, v) only: t (often a few levels over the same points) is
+        # broadcast afterwards, in the offset terms below
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        t = np.asarray(t, float)
         # one surface evaluation for the point and its four neighbours (per-call
         # overhead dominates for the small arrays a unit needs)
         uu = np.stack([u, u + _H, u - _H, u, u])

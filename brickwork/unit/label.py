@@ -110,53 +110,57 @@ def engraved_block(rings, box, depth: float, height: float, step: float = np.inf
     rings = [np.asarray(r, dtype=np.float64) for r in rings]
     sizes = [len(r) for r in rings]
     n = sum(sizes)
-    g = np.concatenate(rings)                                   # (n, 2)
     x0, y0, x1, y1 = box
     nx = max(1, int(np.ceil((x1 - x0) / step)))
     ny = max(1, int(np.ceil((y1 - y0) / step)))
     xs, ys = np.linspace(x0, x1, nx + 1), np.linspace(y0, y1, ny + 1)
-    # the rim, counter-clockwise from (x0, y0): bottom, right, top, left side
-    rim = np.concatenate([
-        np.column_stack([xs[:-1], np.full(nx, y0)]),
-        np.column_stack([np.full(ny, x1), ys[:-1]]),
-        np.column_stack([xs[:0:-1], np.full(nx, y1)]),
-        np.column_stack([np.full(ny, x0), ys[:0:-1]]),
-    ])
-    k = len(rim)
+    k = 2 * (nx + ny)                                           # points on the rim
     top = depth + height
-    X, Y = np.meshgrid(xs, ys, indexing="ij")                   # the top's grid, (nx+1, ny+1)
-    verts = np.concatenate([
-        np.column_stack([g, np.zeros(n)]),                      # letters' bottoms: 0 .. n-1
-        np.column_stack([g, np.full(n, depth)]),                # letters on the floor: n .. 2n-1
-        np.column_stack([rim, np.full(k, depth)]),              # floor's rim: 2n .. 2n+k-1
-        np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, top)]),   # top grid: 2n+k ..
-    ])
+    # vertices: letters' bottoms 0 .. n-1, letters on the floor n .. 2n-1, the floor's
+    # rim 2n .. 2n+k-1 (counter-clockwise from (x0, y0): bottom, right, top, left side),
+    # the top's grid (nx+1) x (ny+1) from 2n+k, x-major
+    verts = np.empty((2 * n + k + (nx + 1) * (ny + 1), 3))
+    g = verts[:n, :2]
+    np.concatenate(rings, out=g)
+    verts[n:2 * n, :2] = g
+    verts[:n, 2] = 0.0
+    verts[n:2 * n + k, 2] = depth
+    rim = verts[2 * n:2 * n + k, :2]
+    a, b, c = nx, nx + ny, 2 * nx + ny
+    rim[:a, 0], rim[:a, 1] = xs[:-1], y0
+    rim[a:b, 0], rim[a:b, 1] = x1, ys[:-1]
+    rim[b:c, 0], rim[b:c, 1] = xs[:0:-1], y1
+    rim[c:, 0], rim[c:, 1] = x0, ys[:0:-1]
+    grid = verts[2 * n + k:].reshape(nx + 1, ny + 1, 3)
+    grid[..., 0] = xs[:, None]
+    grid[..., 1] = ys[None, :]
+    grid[..., 2] = top
     # each ring's edges i -> next(i); the solid lies to the left of every edge
     starts = np.cumsum([0] + sizes[:-1])
     i = np.arange(n)
     nxt = i + 1
-    for s, m in zip(starts, sizes):
-        nxt[s + m - 1] = s
-    tris = [triangulate(rings)[:, ::-1]]                       # letters' bottoms, facing -z
-    tris += [np.column_stack([i, nxt, nxt + n]), np.column_stack([i, nxt + n, i + n])]   # letters' walls
+    nxt[starts + np.asarray(sizes) - 1] = starts
     # the floor: the rim with the letters as holes (rings reversed), facing -z; polygon
     # point j of triangulate's numbering -> vertex: the rim's, then each reversed ring's,
     # whose point q is the ring's point (m - 1 - q)
-    floor = triangulate([rim] + [r[::-1] for r in rings])
+    floor = triangulate([rim.copy()] + [r[::-1] for r in rings])
     index = np.empty(k + n, dtype=np.int64)
     index[:k] = 2 * n + np.arange(k)
     for s, m in zip(starts, sizes):
         index[k + s:k + s + m] = n + s + (m - 1 - np.arange(m))
-    tris.append(index[floor][:, ::-1])
     # the top grid's vertex of rim point j (same x, y): its (ix, iy) in the grid
     ix = np.concatenate([np.arange(nx), np.full(ny, nx), np.arange(nx, 0, -1), np.zeros(ny, int)])
     iy = np.concatenate([np.zeros(nx, int), np.arange(ny), np.full(nx, ny), np.arange(ny, 0, -1)])
     base = 2 * n + k
-    c = 2 * n + np.arange(k)
-    cn = np.roll(c, -1)
+    cr = 2 * n + np.arange(k)
+    crn = np.concatenate([cr[1:], cr[:1]])
     up = base + ix * (ny + 1) + iy
-    upn = np.roll(up, -1)
-    tris += [np.column_stack([c, cn, upn]), np.column_stack([c, upn, up])]            # walls
-    q = base + (np.arange(nx)[:, None] * (ny + 1) + np.arange(ny)[None, :]).ravel()   # top quads, +z
-    tris += [np.column_stack([q, q + ny + 1, q + ny + 2]), np.column_stack([q, q + ny + 2, q + 1])]
-    return verts, np.concatenate(tris).astype(np.int64)
+    upn = np.concatenate([up[1:], up[:1]])
+    q = base + (np.arange(nx)[:, None] * (ny + 1) + np.arange(ny)[None, :]).ravel()
+    return verts, np.concatenate([
+        triangulate(rings)[:, ::-1],                            # letters' bottoms, facing -z
+        np.stack([i, nxt, nxt + n], axis=1), np.stack([i, nxt + n, i + n], axis=1),   # letters' walls
+        index[floor][:, ::-1],                                  # the floor
+        np.stack([cr, crn, upn], axis=1), np.stack([cr, upn, up], axis=1),            # box walls
+        np.stack([q, q + ny + 1, q + ny + 2], axis=1), np.stack([q, q + ny + 2, q + 1], axis=1),  # top, +z
+    ]).astype(np.int64)

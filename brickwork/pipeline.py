@@ -475,6 +475,7 @@ def _build(design, out_dir, workers, progress, skip, verify, max_seconds, schedu
         notes.append(f"the Rhino file's unit system ({src}) was used for the surface, not units = "
                      f"{design.units!r}")
     notes += model.__dict__.get("_notes", [])
+    _return_freed_memory()
     g = model.grid
     units = g.rows * g.columns
     # --- Dask cluster (issue 5): connected before anything is written ---
@@ -514,18 +515,29 @@ def _build(design, out_dir, workers, progress, skip, verify, max_seconds, schedu
             else:
                 results = _results(batches, workers, deadline, max_seconds)
             # --- end worker pool ---
-            pending = {}
-            with open(lines, "w", encoding="utf-8") as fh:
+            # Tiles finish in order, but a row of units is complete only when the last tile of
+            # its band of rows is: the entries that wait for their turn are parked in a spill file
+            # (their texts held in memory were a band of rows of the wall, 2 MiB at 50,000 units)
+            # and only where each one lies is kept, until its band is written.
+            pending = {}                # order -> (offset, size) in the spill file
+            with open(lines, "wb") as fh, open(tmp / ".units.waiting", "w+b") as spill:
                 for res in results:
                     for e in res:
                         e = acc.add(e)
-                        pending[e.order] = e.text
-                    # tiles finish in order, so at most one band of rows waits here
+                        line = (json.dumps(e.text) + "\n").encode("utf-8")
+                        pending[e.order] = (spill.seek(0, os.SEEK_END), len(line))
+                        spill.write(line)
                     while acc.written in pending:
-                        fh.write(json.dumps(pending.pop(acc.written)) + "\n")
+                        offset, size = pending.pop(acc.written)
+                        spill.seek(offset)
+                        fh.write(spill.read(size))
                         acc.written += 1
+                    if not pending:     # a band written: its spill is not needed any more
+                        spill.seek(0)
+                        spill.truncate()
                     if bar is not None:
                         bar.update(len(res))
+            (tmp / ".units.waiting").unlink()
             if pending or acc.written != units:
                 raise RuntimeError("internal error: units missing from the build")
         finally:
@@ -561,6 +573,23 @@ def _build(design, out_dir, workers, progress, skip, verify, max_seconds, schedu
     volume_mm3 = acc.totals["volume"] * factor(design.output_units) ** 3
     return BuildReport(acc.written, counts, volume_mm3, time.perf_counter() - start, Path(out_dir), notes,
                        grid=(g.rows, g.columns))
+
+
+def _return_freed_memory() -> None:
+    """Give the heap's free pages back to the system before the workers are forked.
+
+    The model's preparation (the surface's splines, the grid's measured refinement, the
+    pre-build checks) allocates and frees temporaries that grow with the design; glibc keeps
+    the freed pages mapped (about 12 MiB at 50,000 units of the bench wall, 3 at 1,000),
+    and every forked worker would map them too: the build's resident memory would grow
+    with the grid for data nobody holds. ``malloc_trim(0)`` returns them; a no-op where the
+    C library has no such call (macOS, musl)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 class _Totals:

@@ -126,15 +126,24 @@ def _maxrss_mib(who) -> float:
     return r / (1024 * 1024) if sys.platform == "darwin" else r / 1024
 
 
-def _pss_kib(pid: int) -> int:
+def _pss_kib(pid: int) -> tuple[int, int]:
+    """(Pss, Pss_Anon) of a process in KiB, (0, 0) when it is gone.
+
+    Pss also counts the process's share of the shared libraries' pages, which every other
+    process on the machine that maps the same files (other Pythons of the same venv) shares:
+    it changes when those start or stop (the building process's Pss was seen to move by
+    17 MiB at a constant RSS). Pss_Anon (Linux 5.x) is the process's own memory alone."""
+    pss = anon = 0
     try:
         with open(f"/proc/{pid}/smaps_rollup") as fh:
             for line in fh:
                 if line.startswith("Pss:"):
-                    return int(line.split()[1])
+                    pss = int(line.split()[1])
+                elif line.startswith("Pss_Anon:"):
+                    anon = int(line.split()[1])
     except OSError:
         pass
-    return 0
+    return pss, anon
 
 
 def _children(pid: int) -> list[int]:
@@ -155,16 +164,20 @@ class PssSampler(threading.Thread):
         super().__init__(daemon=True)
         self.period = period
         self.peak_kib = 0
+        self.peak_anon_kib = 0      # the same for Pss_Anon (see _pss_kib)
         self._halt = threading.Event()
         self.available = os.path.exists(f"/proc/{os.getpid()}/smaps_rollup")
 
     def sample(self):
-        todo, total = [os.getpid()], 0
+        todo, total, anon = [os.getpid()], 0, 0
         while todo:
             p = todo.pop()
-            total += _pss_kib(p)
+            pss, a = _pss_kib(p)
+            total += pss
+            anon += a
             todo += _children(p)
         self.peak_kib = max(self.peak_kib, total)
+        self.peak_anon_kib = max(self.peak_anon_kib, anon)
 
     def run(self):
         while self.available and not self._halt.is_set():
@@ -218,6 +231,7 @@ def child(units: int, workers: int) -> dict:
         "main_mib": main_mib, "worker_mib": worker_mib,
         "tree_mib": main_mib + workers * worker_mib if workers > 1 else main_mib,
         "pss_mib": sampler.peak_kib / 1024 if sampler.available else None,
+        "anon_pss_mib": sampler.peak_anon_kib / 1024 if sampler.available else None,
         "stl_mib": stl_bytes / 2**20, "cpus": os.cpu_count(),
         "cpu_s": cpu, "cpu_ms_per_unit": 1000 * cpu / max(report.units, 1),
         "load_before": load0, "load_after": load1,

@@ -158,6 +158,7 @@ def child(form: str, units: int, workers: int) -> dict:
         "form": form, "units": report.units, "rows": rows, "columns": columns, "workers": workers,
         "seconds": wall, "ups": report.units / wall, "main_mib": main_mib, "worker_mib": worker_mib,
         "pss_mib": sampler.peak_kib / 1024 if sampler.available else None,
+        "anon_pss_mib": sampler.peak_anon_kib / 1024 if sampler.available else None,
         "stl_mib": stl_bytes / 2**20, "cpu_ms_per_unit": 1000 * cpu / max(report.units, 1),
         "load": load0,
     }
@@ -229,24 +230,27 @@ def memory(sizes: list[int], workers: list[int], forms: list[str]) -> int:
             for form in forms:
                 out.append(run_child(form, n, w))
     print()
-    print("form         units  workers  units/s  main MiB  worker MiB  tree PSS MiB  PSS KiB/unit")
+    # anon PSS: the tree's own memory (tree PSS also counts its share of the shared libraries'
+    # pages, which depends on what else runs on the machine: see bench_build._pss_kib)
+    print("form         units  workers  units/s  main MiB  worker MiB  tree PSS MiB  anon PSS MiB  PSS KiB/unit")
     ok = True
     for r in out:
         print(f"{r['form']:11s}  {r['units']:5d}  {r['workers']:7d}  {r['ups']:7.1f}  {r['main_mib']:8.0f}  "
-              f"{r['worker_mib'] or 0:10.0f}  {r['pss_mib'] or 0:12.0f}  {1024 * (r['pss_mib'] or 0) / r['units']:12.1f}")
+              f"{r['worker_mib'] or 0:10.0f}  {r['pss_mib'] or 0:12.0f}  {r.get('anon_pss_mib') or 0:12.0f}  "
+              f"{1024 * (r['pss_mib'] or 0) / r['units']:12.1f}")
         if r["units"] >= 10_000:
             biggest = max(r["pss_mib"] or 0, r["main_mib"] + r["workers"] * r["worker_mib"]
                           if r["workers"] > 1 else r["main_mib"])
             ok &= biggest <= TARGET_MEMORY_MIB
     for form in forms:
         for w in workers:
-            pts = sorted((r["units"], r["pss_mib"], r["main_mib"], r["worker_mib"]) for r in out
-                         if r["form"] == form and r["workers"] == w)
+            pts = sorted((r["units"], r["pss_mib"], r["main_mib"], r["worker_mib"], r.get("anon_pss_mib") or 0)
+                         for r in out if r["form"] == form and r["workers"] == w)
             if len(pts) >= 2:
-                (n0, p0, m0, k0), (n1, p1, m1, k1) = pts[0], pts[-1]
+                (n0, p0, m0, k0, a0), (n1, p1, m1, k1, a1) = pts[0], pts[-1]
                 print(f"  {form}, {w} worker(s), {n0} -> {n1} units: tree PSS {p0:.0f} -> {p1:.0f} MiB "
-                      f"({1024 * (p1 - p0) / (n1 - n0):+.2f} KiB per extra unit), main {m0:.0f} -> {m1:.0f}, "
-                      f"worker {k0:.0f} -> {k1:.0f} MiB")
+                      f"({1024 * (p1 - p0) / (n1 - n0):+.2f} KiB per extra unit), anon PSS {a0:.0f} -> {a1:.0f}, "
+                      f"main {m0:.0f} -> {m1:.0f}, worker {k0:.0f} -> {k1:.0f} MiB")
     print(f"target <= {TARGET_MEMORY_MIB:g} MiB (tree PSS and main + workers x worker) at >= 10,000 units: "
           f"{'PASS' if ok else 'FAIL'}")
     return 0 if ok else 1

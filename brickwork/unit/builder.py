@@ -149,10 +149,10 @@ def _label_edge(model, row, col) -> float:
     return max(step, _LABEL_EDGE_MM)
 
 
-def _warped(model, row, col, frame, solid, t_base, name, what):
-    """``solid`` (a manifold built flat in the label's frame), refined and warped onto the unit."""
-    warp = _label_warp(model, frame, t_base)
-    return _check(solid.refine_to_length(_label_edge(model, row, col)).warp_batch(warp), name, what)
+def _warped(solid, warp, edge, name, what):
+    """``solid`` (a manifold built flat in the label's frame) refined to edges no longer
+    than ``edge`` (:func:`_label_edge`) and warped onto the unit by ``warp`` (:func:`_label_warp`)."""
+    return _check(solid.refine_to_length(edge).warp_batch(warp), name, what)
 
 
 def _label_solid(model, row, col, pk, cs, name):
@@ -160,8 +160,8 @@ def _label_solid(model, row, col, pk, cs, name):
     the text from label_depth below pk.t_floor to above it)."""
     depth = model.design.unit.label_depth
     over = min(0.5 * (pk.t_top - pk.t_floor), max(1.0, depth))
-    return _warped(model, row, col, _label_frame(model, pk), cs.extrude(depth + over), pk.t_floor - depth,
-                   name, "label")
+    warp = _label_warp(model, _label_frame(model, pk), pk.t_floor - depth)
+    return _warped(cs.extrude(depth + over), warp, _label_edge(model, row, col), name, "label")
 
 
 def _engraved_pocket(model, row, col, pk, cs, name):
@@ -187,8 +187,7 @@ def _engraved_pocket(model, row, col, pk, cs, name):
         # at the lattice step; the floor's triangles between the rim and the letters are
         # measured): no refinement, one constructor of the bent vertices
         return _manifold(w, f, name, "pocket with the label")
-    solid = _manifold(v, f, name, "pocket with the label")
-    return _warped(model, row, col, frame, solid, pk.t_floor - depth, name, "pocket with the label")
+    return _warped(_manifold(v, f, name, "pocket with the label"), warp, edge, name, "pocket with the label")
 
 
 def _chords_within(warp, v, w, f, tol: float) -> bool:

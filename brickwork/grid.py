@@ -237,7 +237,7 @@ _STANDOFF_BLOCK = 1 << 14      # lattice points per block of facet_standoff
 def _facet_standoff(surface, sign, thickness, lu, lv, bound, shell=None):
     U, V = np.meshgrid(lu, lv, indexing="ij")
     s, _, _, n = surface.frame(U, V)
-    folded = shell is not None and bool(shell.creases[0].size or shell.creases[1].size)
+    folded = shell is not None and shell.folded
     if folded:
         n = shell.mitred(U, V, n)
         _standoff = functools.partial(_standoff_folded, shell, bool(getattr(surface, "closed_u", False)))

@@ -404,7 +404,7 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         # pocket and label in one solid where the pocket is one smooth box (on a folded
         # surface its lattice follows the folds: cut apart)
         joined = None
-        if labelled and not (model.shell.creases[0].size or model.shell.creases[1].size):
+        if labelled and not model.shell.folded:
             joined = _engraved_pocket(model, row, col, pk, cs, name)
         if joined is not None:
             subs.append(joined)

@@ -24,6 +24,8 @@ class Shell:
         self.thickness = float(thickness)
         cu, cv = surface.creases() if hasattr(surface, "creases") else (np.empty(0), np.empty(0))
         self.creases = (np.asarray(cu, float), np.asarray(cv, float))
+        # the surface folds along a crease line in u or v (polyline corners, C0 knots)
+        self.folded = bool(self.creases[0].size or self.creases[1].size)
 
     def points(self, u, v, t) -> np.ndarray:
         """X(u, v, t) for broadcastable arrays -> (..., 3)."""

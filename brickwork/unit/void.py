@@ -85,7 +85,7 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
     pu1 = u1 - inset["right"] * gmax_u
     pv0 = v0 + inset["bottom"] * gmax_v
     pv1 = v1 - inset["top"] * gmax_v
-    if model.shell.creases[0].size or model.shell.creases[1].size:
+    if model.shell.folded:
         pu0, pu1, pv0, pv1 = _clear_of_folds(model, pu0, pu1, pv0, pv1)
     w = width - inset["left"] - inset["right"]
     h = height - inset["bottom"] - inset["top"]
@@ -117,8 +117,7 @@ def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
     the floor, the back face and the top beyond it. Levels (0, 2) are the block that is cut;
     levels (0, 1) are the part of it inside the unit (the removed volume)."""
     g = model.grid
-    cu, cv = model.shell.creases
-    if cu.size or cv.size:
+    if model.shell.folded:
         # a folded surface: the cell's own lattice lines inside the pocket (one on every
         # crease, see grid._with_creases) and its borders, so the pocket's facets follow the
         # body's; samples that straddle a fold would be offset along the normals of its two

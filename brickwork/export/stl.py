@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from brickwork.errors import OutputError
-from brickwork.surfaces.base import cross
-from brickwork.unit.block import row_norms
+from brickwork.surfaces.base import cross, row_norms
 
 HEADER = b"brickwork binary STL".ljust(80, b" ")
 

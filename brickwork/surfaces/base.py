@@ -31,6 +31,13 @@ def cross(a, b):
     return out
 
 
+def row_norms(n: np.ndarray) -> np.ndarray:
+    """Lengths of (..., 3) vectors: ``np.linalg.norm(n, axis=-1)`` bit for bit (the same
+    squares summed in the same order), without its slow reduction over rows of three."""
+    x, y, z = n[..., 0], n[..., 1], n[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
 class Surface:
     """Abstract, immutable parametric surface on [0, 1]^2 (millimetres).
 

@@ -34,13 +34,6 @@ def _grid_tris(idx: np.ndarray, flip: bool) -> np.ndarray:
     return t.reshape(-1, 3)
 
 
-def row_norms(n: np.ndarray) -> np.ndarray:
-    """Lengths of (..., 3) vectors: ``np.linalg.norm(n, axis=-1)`` bit for bit (the same
-    squares summed in the same order), without its slow reduction over rows of three."""
-    x, y, z = n[..., 0], n[..., 1], n[..., 2]
-    return np.sqrt(x * x + y * y + z * z)
-
-
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Volume enclosed by a closed, consistently oriented mesh (positive if outward)."""
     a, b, c = (vertices.take(faces[:, i], axis=0) for i in range(3))   # take: v[idx] is slower

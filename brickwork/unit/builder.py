@@ -14,9 +14,10 @@ from manifold3d import CrossSection, FillRule, Manifold, Mesh64, OpType
 from ..errors import DesignError, GeometryError
 from ..export.stl import merge_points
 from ..lengths import factor
+from ..surfaces.base import row_norms
 from ..typology import typology, unit_id
 from ..verify.solids import edge_defects
-from .block import A_MAX, A_MIN, B_MAX, B_MIN, C_MAX, block_mesh, cross, row_norms, signed_volume
+from .block import A_MAX, A_MIN, B_MAX, B_MIN, C_MAX, block_mesh, cross, signed_volume
 from .connectors import (insertion_direction, joint, joints, notch_lattice, notch_pieces, protrusion,
                          tab_root)
 from .label import engraved_block, fit_label

@@ -26,6 +26,8 @@ class RectangleSurface(Surface):
         self.direction = d / np.linalg.norm(d)
         self._su = self.length * self.direction
         self._sv = np.array([0.0, 0.0, self.height])
+        # the unit normal, the same at every point: the generic frame's at one point
+        self._n = Surface.frame(self, np.zeros(1), np.zeros(1))[3][0]
 
     @classmethod
     def from_params(cls, params: dict) -> "RectangleSurface":
@@ -43,8 +45,19 @@ class RectangleSurface(Surface):
         return self.origin + u[..., None] * self._su + v[..., None] * self._sv
 
     def derivatives(self, u, v):
-        u = self._wrap(u)
-        v = np.asarray(v, dtype=float)
-        u, v = np.broadcast_arrays(u, v)
-        s = self._evaluate(u, v)
-        return s, np.broadcast_to(self._su, s.shape).copy(), np.broadcast_to(self._sv, s.shape).copy()
+        # (the sum in _evaluate broadcasts u against v itself)
+        s = self._evaluate(self._wrap(u), np.asarray(v, dtype=float))
+        return s, self._constant(self._su, s.shape), self._constant(self._sv, s.shape)
+
+    def frame(self, u, v):
+        """:meth:`Surface.frame` with the constant derivatives and normal filled in, not
+        computed at every point (the same values: the wall's joints and cells ask for a few
+        dozen points at a time, where numpy's per-call set-up is the cost)."""
+        s, su, sv = self.derivatives(u, v)
+        return s, su, sv, self._constant(self._n, s.shape)
+
+    @staticmethod
+    def _constant(x, shape):
+        out = np.empty(shape)
+        out[...] = x
+        return out

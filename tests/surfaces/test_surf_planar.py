@@ -39,6 +39,21 @@ def test_rectangle_vectorised_shapes():
     assert s.evaluate(0.5, 0.5).shape == (3,)
 
 
+def test_rectangle_frame_is_the_generic_frame_bit_for_bit():
+    # the rectangle fills in its constant derivatives and normal; the generic frame computes
+    # them at every point: the same bits, also on broadcast arguments and scalars
+    s = make_surface(rect(origin=(10.0, 20.0, 5.0), direction=(3.0, -4.0, 7.0)))
+    rng = np.random.default_rng(3)
+    for u, v in [(rng.random(65), rng.random(65)), (rng.random((4, 1)), rng.random((1, 5))),
+                 (0.3, 0.7), (rng.random((2, 3, 2)), 0.25)]:
+        fast, generic = s.frame(u, v), Surface.frame(s, u, v)
+        for a, b in zip(fast, generic):
+            assert a.shape == b.shape and a.tobytes() == b.tobytes()
+        uu, vv = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        su = (s.evaluate(uu + 1e-3, vv) - s.evaluate(uu - 1e-3, vv)) / 2e-3
+        np.testing.assert_allclose(fast[1], su, rtol=1e-9, atol=1e-6)
+
+
 @pytest.mark.parametrize("kw,key", [
     ({"length": 0.0}, "form.length"),
     ({"height": -1.0}, "form.height"),

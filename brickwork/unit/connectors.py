@@ -41,6 +41,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import DesignError
+from ..surfaces.base import row_norms
 from ..typology import unit_id
 from .block import A_MAX, A_MIN, B_MIN, cross
 
@@ -146,7 +147,7 @@ def _unit(v):
 
 def _triangle_normals(v, f):
     n = cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    return n / np.linalg.norm(n, axis=1, keepdims=True)
+    return n / row_norms(n)[:, None]
 
 
 def placed_before(model, a, b) -> bool:
@@ -250,13 +251,13 @@ def _grown(tab, tol, planes=None):
     x[1], y[1], ref[1] = ea, et, eb     # the end face: outward at the end
     x[2], y[2], ref[2] = ea, eb, et     # the t faces: outward at t1 (minus at t0)
     n = cross(x, y)
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    n /= row_norms(n)[..., None]
     n *= np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
     # one 3 x 3 system per vertex: row 0 the a face (at the end sections; inside, the
     # direction the vertex may not move along), row 1 the end face, row 2 the t face
     M = np.empty(tab.shape[:3] + (3, 3))
     if planes is None:
-        M[1:-1, ..., 0, :] = ea[1:-1] / np.linalg.norm(ea[1:-1], axis=-1, keepdims=True)
+        M[1:-1, ..., 0, :] = ea[1:-1] / row_norms(ea[1:-1])[..., None]
     else:
         M[1:-1, ..., 0, :] = planes[1:-1, None, None, :]
     M[0, ..., 0, :] = -n[0, 0]
@@ -459,14 +460,14 @@ def _edges(model, requests: list) -> list:
     f0, f1 = 0.5 * (1 - span), 0.5 * (1 + span)
     mid = s + (sign * 0.5 * model.thickness) * n
     step = mid[:, 1:] - mid[:, :-1]
-    seg = np.linalg.norm(step, axis=-1)
+    seg = row_norms(step)
     cum = np.empty(s.shape[:2])
     cum[:, 0] = 0.0
     np.cumsum(seg, axis=1, out=cum[:, 1:])
     tangent = step / seg[..., None]
     # the t0 and t1 edges' second differences at samples 1 .. _SAMPLES - 2
     pts = s[:, None] + (sign * np.array([t0, t1]))[:, None, None] * n[:, None]
-    bend = np.linalg.norm(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2], axis=-1)
+    bend = row_norms(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
     out = []
     for i, (_, _, a_s, a_lo, a_hi) in enumerate(requests):
         a0, a1 = np.interp([f0 * cum[i, -1] + h, f1 * cum[i, -1] - h], cum[i], a_s)
@@ -578,7 +579,7 @@ def _twists(tabs) -> list:
     hi = np.concatenate([tab[1:].reshape(-1, 4, 3) for tab in tabs])
     q0, q1, q2, q3 = lo[:, [2, 0, 1]], hi[:, [2, 0, 1]], hi[:, [3, 2, 3]], lo[:, [3, 2, 3]]
     n = cross(q2 - q0, q3 - q1)
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    n /= row_norms(n)[..., None]
     off = np.abs(np.einsum("...i,...i->...", q1 - q0, n)).max(axis=1)   # per section interval
     starts = np.cumsum([0] + [len(tab) - 1 for tab in tabs[:-1]])
     return [float(x) for x in np.maximum.reduceat(off, starts)]
@@ -624,10 +625,10 @@ def _section_planes(tab, centre, sweep, first, last):
     0.5`` (a tab sliding in lengthwise has none).
     """
     edge = _along(centre, first, last)
-    edge /= np.linalg.norm(edge, axis=1, keepdims=True)
+    edge /= row_norms(edge)[:, None]
     thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)
     m = cross(sweep, thick)
-    m /= np.linalg.norm(m, axis=1, keepdims=True)
+    m /= row_norms(m)[:, None]
     cos = np.einsum("ij,ij->i", m, edge)
     m *= np.sign(cos)[:, None]
     return m, edge, cos

@@ -128,15 +128,47 @@ def protrusion(model) -> float:
     return connector_sizes(model)[0]
 
 
-def _along(x: np.ndarray, first=0, last=-1) -> np.ndarray:
+def _along(x: np.ndarray, runs=None) -> np.ndarray:
     """``np.gradient(x, axis=0)`` (central differences inside, one-sided at the ends; the
     same values bit for bit) without its generic set-up, which costs more than the
-    arithmetic on a tab's few sections. With index arrays ``first`` and ``last``: of each
-    run of rows first[i] .. last[i] (the runs one after another, two rows at least) on its own."""
-    out = np.empty(x.shape)
-    out[1:-1] = (x[2:] - x[:-2]) / 2.0
-    out[first] = x[first + 1] - x[first]
-    out[last] = x[last] - x[last - 1]
+    arithmetic on a tab's few sections. With ``runs`` (:func:`_runs`): of each run of rows
+    (the runs one after another, two rows at least) on its own."""
+    if runs is None:
+        out = np.empty(x.shape)
+        out[1:-1] = (x[2:] - x[:-2]) / 2.0
+        out[0] = x[1] - x[0]
+        out[-1] = x[-1] - x[-2]
+        return out
+    nxt, prv, div = runs
+    return (x.take(nxt, axis=0) - x.take(prv, axis=0)) / div.reshape((-1,) + (1,) * (x.ndim - 1))
+
+
+def _runs(first: np.ndarray, last: np.ndarray):
+    """For :func:`_along` over runs of rows first[i] .. last[i]: each row's next and
+    previous row and the step between them, (x[k + 1] - x[k - 1]) / 2 inside a run and
+    (x[k + 1] - x[k]) / 1 at its ends (one take of each, rather than three assignments
+    by index; dividing by one is exact)."""
+    n = int(last[-1]) + 1
+    nxt = np.arange(1, n + 1)
+    nxt[last] = last
+    prv = np.arange(-1, n - 1)
+    prv[first] = first
+    div = np.full(n, 2.0)
+    div[first] = 1.0
+    div[last] = 1.0
+    return nxt, prv, div
+
+
+def _spaced(lo: float, hi: float, n: int) -> np.ndarray:
+    """``np.linspace(lo, hi, n)`` (n >= 2; the same arithmetic, bit for bit) without its
+    generic set-up, which costs more than the few sections of a tab."""
+    step = (hi - lo) / (n - 1)
+    if step == 0:                   # (linspace's own path for steps that underflow)
+        return np.linspace(lo, hi, n)
+    out = np.arange(n, dtype=float)
+    out *= step
+    out += lo
+    out[-1] = hi
     return out
 
 
@@ -439,8 +471,10 @@ _SAMPLES = 65       # samples along an edge, for its arc length and sag
 
 
 def _edges(model, requests: list) -> list:
-    """For the edges of several joints, each sampled at _SAMPLES points (u, v) of its
-    parameter ``a_s`` (from ``a_lo`` to ``a_hi``): (a0, a1, tangent, sag) per edge.
+    """For the edges of several joints, each (across, a_lo, a_hi, swap) the edge at ``across``
+    from a = a_lo to a_hi, with (u, v) = (across, a) if ``swap`` else (a, across), sampled at
+    _SAMPLES points ``a_s`` (``np.linspace(a_lo, a_hi, _SAMPLES)``): (a0, a1, tangent, sag)
+    per edge.
 
     [a0, a1] is the middle ``span`` of the edge by arc length at mid-thickness, less
     the half gap at either end; ``tangent`` (_SAMPLES - 1, 3) the unit chords of the
@@ -450,7 +484,11 @@ def _edges(model, requests: list) -> list:
     length and the sag of all the edges, and the arithmetic on them is done together
     (the same per point as edge by edge).
     """
-    cols, _, _ = _columns([(u, v) for u, v, _, _, _ in requests])
+    across, lo, hi, swap = (np.array(x) for x in zip(*requests))
+    a_s = np.linspace(lo, hi, _SAMPLES, axis=-1)        # row by row as one edge's, bit for bit
+    across = across[:, None]
+    swap = swap[:, None]
+    cols = (np.where(swap, across, a_s).ravel(), np.where(swap, a_s, across).ravel())
     s, _, _, n = model.surface.frame(*cols)
     s = s.reshape(len(requests), _SAMPLES, 3)
     n = n.reshape(s.shape)
@@ -469,10 +507,10 @@ def _edges(model, requests: list) -> list:
     pts = s[:, None] + (sign * np.array([t0, t1]))[:, None, None] * n[:, None]
     bend = row_norms(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
     out = []
-    for i, (_, _, a_s, a_lo, a_hi) in enumerate(requests):
-        a0, a1 = np.interp([f0 * cum[i, -1] + h, f1 * cum[i, -1] - h], cum[i], a_s)
+    for i, (_, a_lo, a_hi, _) in enumerate(requests):
+        a0, a1 = np.interp([f0 * cum[i, -1] + h, f1 * cum[i, -1] - h], cum[i], a_s[i])
         # over the samples in [a0, a1] and one either side
-        inside = np.nonzero((a_s >= a0) & (a_s <= a1))[0]
+        inside = np.nonzero((a_s[i] >= a0) & (a_s[i] <= a1))[0]
         k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
         k1 = min(int(inside[-1]) + 1, _SAMPLES - 2) if len(inside) else _SAMPLES - 2
         scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
@@ -501,10 +539,7 @@ def _joint_steps(model, side: str, row: int, col: int):
     uv = _axes(side)
 
     # the middle `span` of the edge by arc length, and the sag of the tab's edges over it
-    # (bk, a scalar, stands for the whole edge: a request's arrays broadcast together)
-    a_s = np.linspace(a_lo, a_hi, _SAMPLES)
-    u, v = uv(a_s, bk)
-    a0, a1, tangent, sag = yield ("edge", u, v, a_s, a_lo, a_hi)
+    a0, a1, tangent, sag = yield ("edge", bk, a_lo, a_hi, side == "right")
 
     # sections along the edge: enough for the chord sag of the t0 and t1 edges.
     # A notch swept across the edge in section planes is exact for the faceted tab
@@ -534,7 +569,7 @@ def _joint_steps(model, side: str, row: int, col: int):
         return tab
 
     def sections(na):
-        a = np.linspace(a0, a1, na + 1)[:, None]       # against tt: (na+1, 2)
+        a = _spaced(a0, a1, na + 1)[:, None]           # against tt: (na+1, 2)
         u, v = uv(a, bk)
         gu, gv = yield ("gradient_norms", u, v, tt)
         gb = gu if side == "right" else gv
@@ -554,7 +589,8 @@ def _joint_steps(model, side: str, row: int, col: int):
         tab = on_planes
     lat = model.cell_lattice(*receiver)
     ext = lat.reshape(-1, 3)
-    length = 1.5 * float(np.linalg.norm(ext.max(0) - ext.min(0))) + p
+    diagonal = ext.max(0) - ext.min(0)
+    length = 1.5 * math.sqrt(diagonal.dot(diagonal)) + p     # np.linalg.norm, without its set-up
     return Joint(side, owner, receiver, tab, sweep, length, tol, planes)
 
 
@@ -595,10 +631,11 @@ def _planar(requests: list) -> list:
     tab = np.concatenate([tab for tab, _ in requests])
     sweep = np.repeat(np.array([sweep for _, sweep in requests]), sizes, axis=0)
     centre = tab.mean(axis=(1, 2))                                 # section centres
+    runs = _runs(first, last)
     # (the tabs a lengthwise sweep has no planes across come out as NaN or worse: unused)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        planes, edge, cos = _section_planes(tab, centre, sweep, first, last)
-        moved = _onto_planes(tab, centre, planes, first, last)
+        planes, edge, cos = _section_planes(tab, centre, sweep, runs)
+        moved = _onto_planes(tab, centre, planes, runs)
     least = np.minimum.reduceat(np.abs(cos), first)
     out = []
     for i, (_, sweep) in enumerate(requests):
@@ -611,10 +648,9 @@ def _planar(requests: list) -> list:
     return out
 
 
-def _section_planes(tab, centre, sweep, first, last):
+def _section_planes(tab, centre, sweep, runs):
     """(planes, edge, cos) of the sections of tabs (section i of tab ``tab``, centre
-    ``centre[i]``, sweep ``sweep[i]``; the tabs' sections are the runs first[k] ..
-    last[k]).
+    ``centre[i]``, sweep ``sweep[i]``; the tabs' sections are the ``runs``, :func:`_runs`).
 
     Section i's plane passes through the centre of the section and contains the
     sweep direction and the section's thickness direction; its normal
@@ -624,7 +660,7 @@ def _section_planes(tab, centre, sweep, first, last):
     _PLANAR_MAX_COS``, and no plane is tilted far from across the edge, ``|cos| >=
     0.5`` (a tab sliding in lengthwise has none).
     """
-    edge = _along(centre, first, last)
+    edge = _along(centre, runs)
     edge /= row_norms(edge)[:, None]
     thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)
     m = cross(sweep, thick)
@@ -634,16 +670,16 @@ def _section_planes(tab, centre, sweep, first, last):
     return m, edge, cos
 
 
-def _onto_planes(tab, centre, planes, first, last):
+def _onto_planes(tab, centre, planes, runs):
     """Move every tab vertex along the edge onto its section's plane (through the
-    section's ``centre``; the tabs' sections are the runs first[k] .. last[k]).
+    section's ``centre``; the tabs' sections are the ``runs``, :func:`_runs`).
 
     The step is along the lattice's edge direction (so the vertex stays on
     the tab's faces to first order), then the vertex is snapped exactly onto
     the plane; the departure from the curved faces is of second order in the
     step, far below the chord tolerance for the small tilts involved.
     """
-    along = _along(tab, first, last)                               # (A, 2, 2, 3)
+    along = _along(tab, runs)                                      # (A, 2, 2, 3)
     m = planes[:, None, None, :]
     off = np.einsum("...i,...i->...", tab - centre[:, None, None, :], m)
     step = off / np.einsum("...i,...i->...", along, m)

@@ -56,13 +56,18 @@ class Model:
 
     _BLOCK_POINTS = 1 << 14      # points per block of whole-grid figures (their temporaries: a few MiB)
 
-    def _lattice(self, i0: int, i1: int, j0: int, j1: int):
-        """(inner, outer) lattice points of lattice lines i0..i1 x j0..j1 (inclusive)."""
+    def _lattice_uv(self, i0: int, i1: int, j0: int, j1: int):
+        """(u, v) of lattice lines i0..i1 and j0..j1 (inclusive)."""
         g = self.grid
         u = np.array(g.lattice_u[i0:i1 + 1], dtype=float)
         v = np.asarray(g.lattice_v[j0:j1 + 1], dtype=float)
         if g.closed_u and i1 == len(g.lattice_u) - 1:
             u[-1] = g.lattice_u[0]      # the seam: the last lattice column is the first one, exactly
+        return u, v
+
+    def _lattice(self, i0: int, i1: int, j0: int, j1: int):
+        """(inner, outer) lattice points of lattice lines i0..i1 x j0..j1 (inclusive)."""
+        u, v = self._lattice_uv(i0, i1, j0, j1)
         s, _, _, n = self.surface.frame(u[:, None], v[None, :])
         n = self.shell.mitred(u[:, None], v[None, :], n)   # on crease lines
         return s, s + self.sign * self.thickness * n
@@ -159,8 +164,9 @@ class Model:
         for name in self._TILE_CACHES:
             self.__dict__.pop(name, None)
 
-    def _cell(self, row: int, col: int):
-        """[lattice, body or None] of a cell, from a small LRU cache (arrays read-only)."""
+    def _cell(self, row: int, col: int, lat=None):
+        """[lattice, body or None] of a cell, from a small LRU cache (arrays read-only);
+        ``lat``: the cell's lattice, evaluated by the caller (:meth:`cell_lattices`)."""
         cache = self.__dict__.get("_cells")
         if cache is None:
             cache = self.__dict__["_cells"] = OrderedDict()
@@ -169,12 +175,38 @@ class Model:
         if hit is not None:
             cache.move_to_end(key)
             return hit
-        lat = self._inset_lattice(row, col) if self.joint_gap > 0.0 else self._plain_lattice(row, col)
+        if lat is None:
+            lat = self._inset_lattice(row, col) if self.joint_gap > 0.0 else self._plain_lattice(row, col)
         lat.flags.writeable = False
         hit = cache[key] = [lat, None]
         if len(cache) > self._CELLS_KEPT:
             cache.popitem(last=False)
         return hit
+
+    def cell_lattices(self, cells) -> list:
+        """:meth:`cell_lattice` of several cells; the plain lattices not cached yet are
+        evaluated together, in one surface evaluation (the same points, bit for bit: every
+        evaluation is per point), rather than one small evaluation per cell."""
+        cache = self.__dict__.get("_cells") or {}
+        todo = [c for c in dict.fromkeys(cells) if c not in cache]
+        if len(todo) > 1 and self.joint_gap == 0.0 and "_whole" not in self.__dict__:
+            g = self.grid
+            grids = [self._lattice_uv(int(g.col_index[c]), int(g.col_index[c + 1]),
+                                      int(g.row_index[r]), int(g.row_index[r + 1])) for r, c in todo]
+            u = np.concatenate([np.repeat(u, len(v)) for u, v in grids])
+            v = np.concatenate([np.tile(v, len(u)) for u, v in grids])
+            s, _, _, n = self.surface.frame(u, v)
+            n = self.shell.mitred(u, v, n)
+            outer = s + self.sign * self.thickness * n
+            at = 0
+            for (row, col), (cu, cv) in zip(todo, grids):
+                k = len(cu) * len(cv)
+                lat = np.empty((len(cu), len(cv), 2, 3))
+                lat[:, :, 0] = s[at:at + k].reshape(len(cu), len(cv), 3)
+                lat[:, :, 1] = outer[at:at + k].reshape(len(cu), len(cv), 3)
+                self._cell(row, col, lat)
+                at += k
+        return [self.cell_lattice(*c) for c in cells]
 
     def cell_lattice(self, row: int, col: int) -> np.ndarray:
         """(m+1, n+1, 2, 3) lattice points of a cell: u, v, t in {0, thickness} (read-only).

@@ -177,8 +177,9 @@ def _unit(v):
     return v / n if n > 0 else v
 
 
-def _triangle_normals(v, f):
-    n = cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+def _triangle_normals(a, b, c):
+    """Unit normals of the triangles with corners a, b, c (each (m, 3))."""
+    n = cross(b - a, c - a)
     return n / row_norms(n)[:, None]
 
 
@@ -195,23 +196,46 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
     direction must not point out of that face's triangles against the
     neighbour (d . n >= 0 for the face's outward normals n).
     """
+    return insertion_directions(model, [(row, col)])[0]
+
+
+def insertion_directions(model, cells) -> list:
+    """:func:`insertion_direction` of several units; cached per model. The lattices of the
+    units not cached yet are evaluated together (:meth:`Model.cell_lattices`) and the
+    normals of their faces toward placed neighbours computed in one go; each unit's
+    direction is then tilted on its own (the same values as unit by unit)."""
     cache = model.__dict__.setdefault("_insertion", {})
-    key = (row, col)
-    if key in cache:
-        return cache[key]
-    lat = model.cell_lattice(row, col)
+    todo = [c for c in dict.fromkeys(cells) if c not in cache]
+    if todo:
+        lats = model.cell_lattices(todo)
+        corners = []            # (the three corners of every constraint triangle, per unit)
+        for row, col in todo:
+            v, f, tags = model.cell_body(row, col)
+            me = (row, col)
+            faces = []          # the triangles of the faces toward placed neighbours
+            for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN)):
+                nb = model.neighbour(row, col, side)
+                if nb is not None and nb != me and placed_before(model, nb, me):
+                    faces.append(f[tags == tag])
+            f = np.concatenate(faces) if faces else np.empty((0, 3), dtype=f.dtype)
+            corners.append(v.take(f.T, axis=0))                        # (3, m, 3)
+        sizes = [c.shape[1] for c in corners]
+        normals = np.split(_triangle_normals(*np.concatenate(corners, axis=1)), np.cumsum(sizes)[:-1])
+        for (row, col), lat, nrm in zip(todo, lats, normals):
+            # (a unit's normals in an array of their own, as alone: a matrix product's
+            # rounding may depend on where its rows start)
+            cache[row, col] = _tilted(model, row, col, lat, nrm.copy())
+    return [cache[c] for c in cells]
+
+
+def _tilted(model, row, col, lat, nrm):
+    """The insertion direction of unit (row, col) from its lattice ``lat`` and the outward
+    normals ``nrm`` of its faces' triangles toward placed neighbours (see
+    :func:`insertion_direction`)."""
     bottom = lat[:, 0].reshape(-1, 3).mean(0)
     top = lat[:, -1].reshape(-1, 3).mean(0)
     d = _unit(bottom - top)
-    v, f, tags = model.cell_body(row, col)
-    me = (row, col)
-    constraints = []        # the triangles of the faces toward placed neighbours
-    for side, tag in (("left", A_MIN), ("right", A_MAX), ("below", B_MIN)):
-        nb = model.neighbour(row, col, side)
-        if nb is not None and nb != me and placed_before(model, nb, me):
-            constraints.append(f[tags == tag])
-    if constraints:
-        nrm = _triangle_normals(v, np.concatenate(constraints))
+    if len(nrm):
         # a margin of 1e-5 rad: the faces part faster than float32 rounding of the
         # written files (~1e-7) can tilt them back into each other
         margin = 1e-5
@@ -228,7 +252,6 @@ def insertion_direction(model, row: int, col: int) -> np.ndarray:
                 f"toward the units already placed bend against each other (conflict {-(nrm @ d).min():.3g}); "
                 "use more columns or rows so that the faces are flatter",
             )
-    cache[key] = d
     return d
 
 
@@ -418,7 +441,7 @@ def joints(model, keys) -> list:
     return [cache[k] for k in keys]
 
 
-_EVALUATIONS = ("edge", "gradient_norms", "points", "twist", "planes")
+_EVALUATIONS = ("edge", "sweep", "gradient_norms", "points", "twist", "planes")
 
 
 def _columns(requests: list):
@@ -437,9 +460,12 @@ def _columns(requests: list):
 
 def _evaluate(model, kind: str, requests: list) -> list:
     """One evaluation of ``kind`` for several requests, split back per request: "edge" ->
-    :func:`_edges`; "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" ->
+    :func:`_edges`; "sweep" -> the insertion direction of a unit (:func:`insertion_directions`);
+    "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" ->
     X(u, v, t) (each request's arrays broadcast together); "twist" -> the tab's departure
     from planar, :func:`_twists`; "planes" -> :func:`_planar`."""
+    if kind == "sweep":
+        return insertion_directions(model, [cell for cell, in requests])
     if kind == "twist":
         return _twists([tab for tab, in requests])
     if kind == "planes":
@@ -547,9 +573,9 @@ def _joint_steps(model, side: str, row: int, col: int):
     # chord tolerance); the convex pieces of a lengthwise sweep need them dense
     # (a fiftieth of the clearance).
     if placed_before(model, owner, receiver):
-        sweep = insertion_direction(model, *receiver)
+        sweep = yield ("sweep", receiver)
     else:
-        sweep = -insertion_direction(model, *owner)
+        sweep = -(yield ("sweep", owner))
     across = np.abs(tangent @ sweep).max() <= _PLANAR_MAX_COS
     fine = max(0.02 * tol, 1e-3)
     target = max(fine, 0.25 * model.design.unit.chord_tolerance) if across else fine

@@ -159,16 +159,18 @@ def _runs(first: np.ndarray, last: np.ndarray):
     return nxt, prv, div
 
 
-def _spaced(lo: float, hi: float, n: int) -> np.ndarray:
+def _spaced(lo, hi, n: int) -> np.ndarray:
     """``np.linspace(lo, hi, n)`` (n >= 2; the same arithmetic, bit for bit) without its
-    generic set-up, which costs more than the few sections of a tab."""
+    generic set-up, which costs more than the few sections of a tab; for arrays lo and
+    hi, (..., n): each row as ``np.linspace(lo[i], hi[i], n)``."""
+    lo = np.asarray(lo, dtype=float)[..., None]
+    hi = np.asarray(hi, dtype=float)[..., None]
     step = (hi - lo) / (n - 1)
-    if step == 0:                   # (linspace's own path for steps that underflow)
-        return np.linspace(lo, hi, n)
-    out = np.arange(n, dtype=float)
-    out *= step
+    if (step == 0).any():           # (linspace's own path for steps that underflow)
+        return np.array([np.linspace(a, b, n) for a, b in zip(lo.ravel(), hi.ravel())]).reshape(lo.shape[:-1] + (n,))
+    out = np.arange(n, dtype=float) * step
     out += lo
-    out[-1] = hi
+    out[..., -1] = hi[..., 0]
     return out
 
 
@@ -232,8 +234,9 @@ def _tilted(model, row, col, lat, nrm):
     """The insertion direction of unit (row, col) from its lattice ``lat`` and the outward
     normals ``nrm`` of its faces' triangles toward placed neighbours (see
     :func:`insertion_direction`)."""
-    bottom = lat[:, 0].reshape(-1, 3).mean(0)
-    top = lat[:, -1].reshape(-1, 3).mean(0)
+    # (sums over the count: np.mean's arithmetic without its set-up)
+    bottom = lat[:, 0].reshape(-1, 3).sum(0) / (2 * len(lat))
+    top = lat[:, -1].reshape(-1, 3).sum(0) / (2 * len(lat))
     d = _unit(bottom - top)
     if len(nrm):
         # a margin of 1e-5 rad: the faces part faster than float32 rounding of the
@@ -511,7 +514,7 @@ def _edges(model, requests: list) -> list:
     (the same per point as edge by edge).
     """
     across, lo, hi, swap = (np.array(x) for x in zip(*requests))
-    a_s = np.linspace(lo, hi, _SAMPLES, axis=-1)        # row by row as one edge's, bit for bit
+    a_s = _spaced(lo, hi, _SAMPLES)
     across = across[:, None]
     swap = swap[:, None]
     cols = (np.where(swap, across, a_s).ravel(), np.where(swap, a_s, across).ravel())
@@ -656,7 +659,7 @@ def _planar(requests: list) -> list:
     first = last - sizes + 1
     tab = np.concatenate([tab for tab, _ in requests])
     sweep = np.repeat(np.array([sweep for _, sweep in requests]), sizes, axis=0)
-    centre = tab.mean(axis=(1, 2))                                 # section centres
+    centre = tab.sum(axis=(1, 2)) / 4                              # section centres (their mean)
     runs = _runs(first, last)
     # (the tabs a lengthwise sweep has no planes across come out as NaN or worse: unused)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -688,7 +691,7 @@ def _section_planes(tab, centre, sweep, runs):
     """
     edge = _along(centre, runs)
     edge /= row_norms(edge)[:, None]
-    thick = (tab[:, :, 1] - tab[:, :, 0]).mean(axis=1)
+    thick = (tab[:, :, 1] - tab[:, :, 0]).sum(axis=1) / 2           # the mean over root and end
     m = cross(sweep, thick)
     m /= row_norms(m)[:, None]
     cos = np.einsum("ij,ij->i", m, edge)

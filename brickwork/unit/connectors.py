@@ -279,13 +279,6 @@ class Joint:
         return _grown(self.tab, self.tolerance, self.planes)
 
 
-def _axes(side):
-    # returns function mapping (a, b) -> (u, v)
-    if side == "right":
-        return lambda a, b: (b, a)
-    return lambda a, b: (a, b)
-
-
 def _grown(tab, tol, planes=None):
     """The tab lattice grown by ``tol`` mm on every face but the root.
 
@@ -444,48 +437,23 @@ def joints(model, keys) -> list:
     return [cache[k] for k in keys]
 
 
-_EVALUATIONS = ("edge", "sweep", "gradient_norms", "points", "twist", "planes")
-
-
-def _columns(requests: list):
-    """The arrays of several requests (each request's arrays broadcast together) in one
-    row per argument, request after request: (columns, shapes, sizes)."""
-    shapes = [np.broadcast(*arrays).shape for arrays in requests]
-    sizes = [math.prod(shape) for shape in shapes]
-    cols = np.empty((len(requests[0]), sum(sizes)))
-    at = 0
-    for arrays, shape, k in zip(requests, shapes, sizes):
-        for col, a in zip(cols, arrays):
-            col[at:at + k].reshape(shape)[...] = a
-        at += k
-    return cols, shapes, sizes
+_EVALUATIONS = ("edge", "sweep", "sections", "twist", "planes")
 
 
 def _evaluate(model, kind: str, requests: list) -> list:
-    """One evaluation of ``kind`` for several requests, split back per request: "edge" ->
+    """One evaluation of ``kind`` for several requests, one result per request: "edge" ->
     :func:`_edges`; "sweep" -> the insertion direction of a unit (:func:`insertion_directions`);
-    "gradient_norms" -> (|grad u|, |grad v|) at (u, v, t); "points" ->
-    X(u, v, t) (each request's arrays broadcast together); "twist" -> the tab's departure
+    "sections" -> the lattice of a tab, :func:`_sections`; "twist" -> the tab's departure
     from planar, :func:`_twists`; "planes" -> :func:`_planar`."""
-    if kind == "sweep":
-        return insertion_directions(model, [cell for cell, in requests])
-    if kind == "twist":
-        return _twists([tab for tab, in requests])
-    if kind == "planes":
-        return _planar(requests)
     if kind == "edge":
         return _edges(model, requests)
-    cols, shapes, sizes = _columns(requests)
-    if kind == "gradient_norms":
-        out = model.shell.gradient_norms(*cols)
-    else:
-        out = (model.shell.points(*cols),)
-    results, at = [], 0
-    for shape, k in zip(shapes, sizes):
-        part = tuple(o[at:at + k].reshape(shape + o.shape[1:]) for o in out)
-        results.append(part if kind != "points" else part[0])
-        at += k
-    return results
+    if kind == "sweep":
+        return insertion_directions(model, [cell for cell, in requests])
+    if kind == "sections":
+        return _sections(model, requests)
+    if kind == "twist":
+        return _twists([tab for tab, in requests])
+    return _planar(requests)
 
 
 def _depths(model):
@@ -553,7 +521,6 @@ def _joint_steps(model, side: str, row: int, col: int):
     evaluations and the arithmetic on them as requests (see :func:`joints`), returns the Joint."""
     g = model.grid
     conn = model.design.connectors
-    h, t0, t1 = _depths(model)
     tol = conn.tolerance + joint_gap(model)   # clearance between the (shrunk) tab and its notch
     owner = (row, col)
     receiver = model.neighbour(row, col, "right" if side == "right" else "above")
@@ -565,10 +532,10 @@ def _joint_steps(model, side: str, row: int, col: int):
     else:
         bk = g.v[row + 1]
         a_lo, a_hi = g.u[col], g.u[col + 1]
-    uv = _axes(side)
+    swap = side == "right"      # (u, v) = (bk, a) along a right joint's edge, (a, bk) along a top one's
 
     # the middle `span` of the edge by arc length, and the sag of the tab's edges over it
-    a0, a1, tangent, sag = yield ("edge", bk, a_lo, a_hi, side == "right")
+    a0, a1, tangent, sag = yield ("edge", bk, a_lo, a_hi, swap)
 
     # sections along the edge: enough for the chord sag of the t0 and t1 edges.
     # A notch swept across the edge in section planes is exact for the faceted tab
@@ -582,32 +549,19 @@ def _joint_steps(model, side: str, row: int, col: int):
     across = np.abs(tangent @ sweep).max() <= _PLANAR_MAX_COS
     fine = max(0.02 * tol, 1e-3)
     target = max(fine, 0.25 * model.design.unit.chord_tolerance) if across else fine
-    tt = np.array([t0, t1])
     p = protrusion(model)
-    r = tab_root(model)
 
     def tab_lattice(target):
         na = int(min(max(np.ceil(np.sqrt(sag / (8.0 * max(target, 1e-9)))), 1), MAX_SECTIONS))
-        tab = yield from sections(na)
+        tab = yield ("sections", a0, a1, na, bk, swap)     # (na+1, 2, 2, 3), see _sections
         # twisted faces (a twisted quad wall, even with straight edges): more sections
         # until no quad departs from planar by more than _MAX_TWIST x tol (the twist of
         # a quad shrinks with its length along the edge)
         tw = yield ("twist", tab)
         if tw > _MAX_TWIST * tol and na < MAX_SECTIONS:
-            tab = yield from sections(int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol)))))
+            more = int(min(MAX_SECTIONS, np.ceil(na * tw / (_MAX_TWIST * tol))))
+            tab = yield ("sections", a0, a1, more, bk, swap)
         return tab
-
-    def sections(na):
-        a = _spaced(a0, a1, na + 1)[:, None]           # against tt: (na+1, 2)
-        u, v = uv(a, bk)
-        gu, gv = yield ("gradient_norms", u, v, tt)
-        gb = gu if side == "right" else gv
-        # across-edge lattice: root (r into the owner past its set-back side) and end only;
-        # no lattice line on the interface, where it would nearly coincide with the body's
-        # facets and leave slivers
-        bl = bk + np.array([-(r + h), p - h])[:, None] * gb[:, None, :]   # (na+1, 2, 2)
-        u, v = uv(a[:, None], bl)
-        return (yield ("points", u, v, tt))  # (na+1, 2, 2, 3): sections x (root, end) x (t0, t1)
 
     tab = yield from tab_lattice(target)
     planes, on_planes = yield ("planes", tab, sweep)
@@ -621,6 +575,36 @@ def _joint_steps(model, side: str, row: int, col: int):
     diagonal = ext.max(0) - ext.min(0)
     length = 1.5 * math.sqrt(diagonal.dot(diagonal)) + p     # np.linalg.norm, without its set-up
     return Joint(side, owner, receiver, tab, sweep, length, tol, planes)
+
+
+def _sections(model, requests: list) -> list:
+    """For several tabs, each (a0, a1, na, across, swap): the tab's (na + 1, 2, 2, 3)
+    lattice, sections x (root, end) x (t0, t1), of the edge at ``across`` ((u, v) =
+    (across, a) if ``swap`` else (a, across)), its na + 1 sections spaced evenly from
+    a0 to a1 (``np.linspace``).
+
+    Across the edge the lattice has the root (r into the owner past its set-back side)
+    and the end (the protrusion past it), each offset along the gradient of the across
+    parameter at its section and depth; no lattice line on the interface, where it would
+    nearly coincide with the body's facets and leave slivers. The gradient norms of all
+    the tabs come from one evaluation at their sections' (u, v) (the depths broadcast
+    against them afterwards) and their points from another.
+    """
+    h, t0, t1 = _depths(model)
+    p, r = protrusion(model), tab_root(model)
+    tt = np.array([t0, t1])
+    sizes = [na + 1 for _, _, na, _, _ in requests]
+    a = np.concatenate([_spaced(a0, a1, na + 1) for a0, a1, na, _, _ in requests])
+    tab_of = np.repeat(np.arange(len(requests)), sizes)       # the tab of each section
+    across = np.array([req[3] for req in requests])[tab_of]
+    swap = np.array([req[4] for req in requests])[tab_of]
+    gu, gv = model.shell.gradient_norms(np.where(swap, across, a)[:, None], np.where(swap, a, across)[:, None], tt)
+    gb = np.where(swap[:, None], gu, gv)                          # (sections, t)
+    bl = across[:, None, None] + np.array([-(r + h), p - h])[:, None] * gb[:, None, :]   # (sections, 2, 2)
+    a = a[:, None, None]
+    swap = swap[:, None, None]
+    x = model.shell.points(np.where(swap, bl, a), np.where(swap, a, bl), tt)
+    return np.split(x, np.cumsum(sizes)[:-1])
 
 
 # a planar sweep needs the insertion path well across the edge: |cos| of the

@@ -194,7 +194,7 @@ class Model:
             grids = [self._lattice_uv(int(g.col_index[c]), int(g.col_index[c + 1]),
                                       int(g.row_index[r]), int(g.row_index[r + 1])) for r, c in todo]
             u = np.concatenate([np.repeat(u, len(v)) for u, v in grids])
-            v = np.concatenate([np.tile(v, len(u)) for u, v in grids])
+            v = np.concatenate([np.repeat(v[None], len(u), axis=0).ravel() for u, v in grids])
             s, _, _, n = self.surface.frame(u, v)
             n = self.shell.mitred(u, v, n)
             outer = s + self.sign * self.thickness * n

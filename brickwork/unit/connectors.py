@@ -511,16 +511,22 @@ def _edges(model, requests: list) -> list:
     # the t0 and t1 edges' second differences at samples 1 .. _SAMPLES - 2
     pts = s[:, None] + (sign * np.array([t0, t1]))[:, None, None] * n[:, None]
     bend = row_norms(pts[:, :, 2:] - 2 * pts[:, :, 1:-1] + pts[:, :, :-2])
+    length = cum[:, -1]
+    ends = np.stack([f0 * length + h, f1 * length - h], axis=1)
+    bounds = np.array([np.interp(e, c, a) for e, c, a in zip(ends, cum, a_s)])    # (edges, 2): a0, a1
+    # the largest bend over the samples in [a0, a1] and one either side (the second
+    # differences at samples k0 .. k1, between 1 and _SAMPLES - 2), all the edges at once
+    inside = (a_s >= bounds[:, :1]) & (a_s <= bounds[:, 1:])
+    some = inside.any(axis=1)
+    k0 = np.where(some, np.maximum(inside.argmax(axis=1) - 1, 1), 1)
+    k1 = np.where(some, np.minimum(_SAMPLES - inside[:, ::-1].argmax(axis=1), _SAMPLES - 2), _SAMPLES - 2)
+    k = np.arange(1, _SAMPLES - 1)
+    window = (k >= k0[:, None]) & (k <= k1[:, None])
+    peak = np.where(window[:, None, :], bend, -np.inf).max(axis=(1, 2))
     out = []
-    for i, (_, a_lo, a_hi, _) in enumerate(requests):
-        a0, a1 = np.interp([f0 * cum[i, -1] + h, f1 * cum[i, -1] - h], cum[i], a_s[i])
-        # over the samples in [a0, a1] and one either side
-        inside = np.nonzero((a_s[i] >= a0) & (a_s[i] <= a1))[0]
-        k0 = max(int(inside[0]) - 1, 1) if len(inside) else 1
-        k1 = min(int(inside[-1]) + 1, _SAMPLES - 2) if len(inside) else _SAMPLES - 2
+    for (_, a_lo, a_hi, _), (a0, a1), tg, top in zip(requests, bounds, tangent, peak):
         scale = ((a1 - a0) / (a_hi - a_lo)) ** 2
-        sag = bend[i, :, k0 - 1:k1].max() * (_SAMPLES - 1) ** 2 * scale
-        out.append((a0, a1, tangent[i], sag))
+        out.append((a0, a1, tg, top * (_SAMPLES - 1) ** 2 * scale))
     return out
 
 

@@ -256,13 +256,14 @@ def _tilted(model, row, col, lat, nrm):
             if dots[k] >= 0.5 * margin:
                 break
             d = _unit(d + (margin - dots[k]) * nrm[k])
-        if (nrm @ d).min() < 0.0:
-            raise DesignError(
-                "grid",
-                f"unit {unit_id(row, col)} cannot be slid into place along a straight line: its faces "
-                f"toward the units already placed bend against each other (conflict {-(nrm @ d).min():.3g}); "
-                "use more columns or rows so that the faces are flatter",
-            )
+        else:       # (no break: the direction may still point into a placed unit)
+            if (nrm @ d).min() < 0.0:
+                raise DesignError(
+                    "grid",
+                    f"unit {unit_id(row, col)} cannot be slid into place along a straight line: its faces "
+                    f"toward the units already placed bend against each other (conflict {-(nrm @ d).min():.3g}); "
+                    "use more columns or rows so that the faces are flatter",
+                )
     return d
 
 

@@ -9,11 +9,14 @@ import pytest
 from manifold3d import Manifold, Mesh64
 
 from brickwork.design import load_design
+from brickwork.errors import DesignError
 from brickwork.model import Model
 from brickwork.unit.block import A_MIN, B_MIN, block_mesh
 from brickwork.unit.builder import unit_joints
 from brickwork.unit.connectors import (
+    _tilted,
     insertion_direction,
+    insertion_directions,
     joint,
     joints,
     notch_lattice,
@@ -123,3 +126,28 @@ def test_joints_computed_together_are_the_joints_computed_one_at_a_time(model):
         alone.append(bits(joints(model, [key])[0]))
     model.drop_caches()
     assert together == alone
+
+
+def test_insertion_directions_computed_together_are_those_computed_one_at_a_time(model):
+    """insertion_directions() evaluates the cells' lattices together (Model.cell_lattices)
+    and their constraint normals in one go: each direction and lattice is the same bit for
+    bit as when its unit is computed alone."""
+    cells = [(r, c) for r in range(model.rows) for c in range(model.columns)]
+    model.drop_caches()
+    together = [d.tobytes() for d in insertion_directions(model, cells)]
+    lattices = [model.cell_lattice(*rc).tobytes() for rc in cells]
+    alone, alone_lattices = [], []
+    for rc in cells:
+        model.drop_caches()
+        alone.append(insertion_direction(model, *rc).tobytes())
+        alone_lattices.append(model.cell_lattice(*rc).tobytes())
+    model.drop_caches()
+    assert together == alone
+    assert lattices == alone_lattices
+
+
+def test_a_unit_that_cannot_slide_in_straight_is_refused():
+    m = Model(load_design(None))
+    opposed = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])    # faces no direction can leave
+    with pytest.raises(DesignError, match="cannot be slid into place"):
+        _tilted(m, 1, 1, m.cell_lattice(1, 1), opposed)

@@ -10,6 +10,7 @@ only if float32 rounding kept it so (GEOMETRY-NOTES pitfall 5); this is what
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -24,11 +25,11 @@ _RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr
 assert _RECORD.itemsize == 50
 
 
-def _normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Unit normals of the triangles ``f`` (m, 3) of float64 vertices ``v``; zero for
+def _normals(tri: np.ndarray) -> np.ndarray:
+    """Unit normals of the triangles ``tri`` (m, 3, 3) float64 corners; zero for
     degenerate ones."""
-    a, b, c = (v.take(f[:, i], axis=0) for i in range(3))   # take: a plain gather, unlike v[f]
-    n = cross(b - a, c - a)
+    a = tri[:, 0]
+    n = cross(tri[:, 1] - a, tri[:, 2] - a)
     length = row_norms(n)
     return np.divide(n, length[:, None], out=np.zeros_like(n), where=(length > 0)[:, None])
 
@@ -70,13 +71,21 @@ def write_stl(path, vertices_f32, faces) -> None:
         raise ValueError("vertices contain NaN or infinity")
 
     f = f.astype(np.int64, copy=False)
-    rec = np.zeros(len(f), dtype=_RECORD)
-    rec["vertices"] = v.take(f, axis=0)                  # (m, 3, 3) float32
-    rec["normal"] = _normals(v.astype(np.float64), f).astype(np.float32)
-    data = HEADER + np.uint32(len(f)).astype("<u4").tobytes() + rec.tobytes()
+    rec = np.empty(len(f), dtype=_RECORD)
+    tri = v.take(f, axis=0)                              # (m, 3, 3) float32 (take: a plain gather)
+    rec["vertices"] = tri
+    rec["normal"] = _normals(tri.astype(np.float64))     # cast to float32 by the assignment
+    rec["attr"] = 0
     try:
-        with open(path, "wb") as fh:
-            fh.write(data)
+        # Rewritten in place, not truncated first: ext4 (auto_da_alloc) flushes a file
+        # truncated to zero when it is closed, which made rewriting a unit's file cost
+        # 0.2-1 ms of wall time against 0.03 ms for a new one. The tail of a longer old
+        # file is cut off after the write.
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | getattr(os, "O_BINARY", 0), 0o666)
+        with open(fd, "wb") as fh:
+            fh.write(HEADER + np.uint32(len(f)).astype("<u4").tobytes())
+            fh.write(rec)
+            fh.truncate()
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from exc
 

@@ -40,6 +40,19 @@ def test_bytes_are_deterministic_and_layout(tmp_path):
     np.testing.assert_allclose(np.linalg.norm(rec["n"], axis=1), 1.0, rtol=1e-6)
 
 
+def test_rewriting_a_file_leaves_only_the_new_bytes(tmp_path):
+    # write_stl rewrites an existing file in place and cuts off what a longer old file had
+    V, F = _box()
+    fresh, p = tmp_path / "fresh.stl", tmp_path / "a.stl"
+    write_stl(fresh, V[:, ::-1], F[:3])
+    write_stl(p, V, np.concatenate([F] * 5))
+    write_stl(p, V[:, ::-1], F[:3])
+    assert p.read_bytes() == fresh.read_bytes()
+    write_stl(p, V, F)
+    write_stl(fresh, V, F)
+    assert p.read_bytes() == fresh.read_bytes()
+
+
 def test_read_merges_exact_only(tmp_path):
     # Two triangles sharing an edge; a third corner 1 ulp away must not merge.
     x = np.float32(1.0)

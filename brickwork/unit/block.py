@@ -34,10 +34,21 @@ def _grid_tris(idx: np.ndarray, flip: bool) -> np.ndarray:
     return t.reshape(-1, 3)
 
 
+def _triple(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``a . (b x c)`` of (m, 3) rows: ``np.einsum("ij,ij->i", a, cross(b, c))`` bit for bit
+    (up to the sign of a zero: that einsum adds the three products as (x + z) + y), in plain
+    arithmetic on the components, which skips their set-up on the small arrays of a unit."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    c0, c1, c2 = c[:, 0], c[:, 1], c[:, 2]
+    return (a0 * (b1 * c2 - b2 * c1) + a2 * (b0 * c1 - b1 * c0)) + a1 * (b2 * c0 - b0 * c2)
+
+
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Volume enclosed by a closed, consistently oriented mesh (positive if outward)."""
-    a, b, c = (vertices.take(faces[:, i], axis=0) for i in range(3))   # take: v[idx] is slower
-    return float(np.einsum("ij,ij->i", a, cross(b, c)).sum() / 6.0)
+    t = vertices.take(faces, axis=0)        # (m, 3, 3) corners in one gather
+    # (+ 0.0: a volume of exact zeros is 0.0, never -0.0)
+    return float(_triple(t[:, 0], t[:, 1], t[:, 2]).sum() / 6.0) + 0.0
 
 
 @lru_cache(maxsize=512)
@@ -99,9 +110,10 @@ def _fold(v: np.ndarray, quads, sign: float, outward: bool) -> np.ndarray:
     outward. Planar quads keep the diagonal 0-2.
     """
     q, split02, split13 = quads
-    q0, q1, q2, q3 = (v.take(q[:, i], axis=0) for i in range(4))
-    h = sign * np.einsum("ij,ij->i", q3 - q0, cross(q1 - q0, q2 - q0))
-    swap = (h > 0) if outward else (h < 0)
+    c = v.take(q, axis=0)                   # (k, 4, 3) corners in one gather
+    q0 = c[:, 0]
+    h = _triple(c[:, 3] - q0, c[:, 1] - q0, c[:, 2] - q0)
+    swap = (h > 0) if outward == (sign > 0) else (h < 0)
     return np.where(swap[:, None, None], split13, split02).reshape(-1, 3)
 
 

@@ -31,6 +31,22 @@ def test_block_is_closed_and_outward(handed):
     assert set(np.unique(tags)) == set(range(6))
 
 
+def test_triple_products_are_those_of_einsum_and_cross():
+    # the manifest's volumes and the folds' choices rest on this: the plain arithmetic of
+    # block._triple must give np.einsum's row sums of a . cross(b, c) bit for bit
+    from brickwork.surfaces.base import cross
+    from brickwork.unit.block import _triple
+
+    rng = np.random.default_rng(7)
+    for m in (1, 2, 3, 5, 12, 64, 257, 5000):
+        a, b, c = (rng.standard_normal((m, 3)) * 10.0 ** rng.uniform(-3, 3, (m, 1)) for _ in range(3))
+        want = np.einsum("ij,ij->i", a, cross(b, c))
+        np.testing.assert_array_equal(_triple(a, b, c), want)
+        v = np.concatenate([a, b, c])
+        f = np.arange(3 * m).reshape(3, m).T
+        assert signed_volume(v, f) == float(want.sum() / 6.0)
+
+
 @pytest.mark.parametrize("name", ["shell", "coons-wall", "ring-wall"])
 def test_neighbours_share_interface_triangles(name):
     m = Model(load_design(EXAMPLES / f"{name}.toml"))

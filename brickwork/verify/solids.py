@@ -73,10 +73,17 @@ def edge_defects(F: np.ndarray, n_vertices: int) -> str | None:
     F = np.asarray(F, dtype=np.int64)
     n = np.int64(max(n_vertices, 1))
     a = F.ravel()
-    b = F[:, [1, 2, 0]].ravel()
-    # fast path: no repeated half-edge and the half-edges are exactly the reversed ones
-    key = np.sort(a * n + b)
-    if (a != b).all() and not (key[1:] == key[:-1]).any() and np.array_equal(key, np.sort(b * n + a)):
+    b = F.take([1, 2, 0], axis=1).ravel()
+    # fast path, one sort: every undirected edge {lo, hi} (key 2 (lo n + hi), + 1 for the
+    # half-edge lo -> hi) used exactly once in each direction, so the sorted keys run in
+    # pairs 2e, 2e + 1 (which differ in their last bit only) with e strictly increasing; a
+    # repeated vertex (lo == hi) makes an even key without its odd partner. The same test as:
+    # no repeated half-edge, no repeated vertex, and the half-edges are exactly the reversed ones.
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    key += key
+    key += a < b
+    key.sort()
+    if len(key) % 2 == 0 and ((key[0::2] ^ key[1::2]) == 1).all():
         return None
     problems = []
     degenerate = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])

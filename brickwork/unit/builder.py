@@ -52,9 +52,11 @@ class UnitResult:
 
 def _manifold(v, f, name, what, face_ids=False):
     # body triangles carry face ids >= _BODY_FACE so they can be told apart after booleans
-    kw = {"face_id": np.arange(len(f), dtype=np.uint64) + _BODY_FACE} if face_ids else {}
-    m = Manifold(Mesh64(vert_properties=np.array(v, dtype=np.float64),
-                        tri_verts=np.array(f, dtype=np.uint64), **kw))
+    kw = {"face_id": np.arange(_BODY_FACE, _BODY_FACE + len(f), dtype=np.uint64)} if face_ids else {}
+    # Mesh64 copies its arrays and takes only writable, C-ordered float64 / uint64 ones:
+    # np.require copies only those that are not (read-only cached meshes, int64 triangles)
+    m = Manifold(Mesh64(vert_properties=np.require(v, np.float64, "CW"),
+                        tri_verts=np.require(f, np.uint64, "CW"), **kw))
     if m.status().name != "NoError":
         raise GeometryError(name, f"{what} is not a valid solid ({m.status().name})")
     return m
@@ -268,15 +270,15 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
         # shared faces it lies on, by a growing number of float32 steps, then
         # round to nearest (per-axis ulp steps would skew the direction)
         moving = np.zeros(len(v64), dtype=bool)
-        moving[pair_v[bad]] = True
-        idx = np.nonzero(moving)[0]                  # the offending vertices, sorted
-        slot = np.cumsum(moving) - 1                 # a vertex's row in idx
-        mine = moving[pair_v]
+        moving[pair_v.compress(bad)] = True
+        idx = np.flatnonzero(moving)                 # the offending vertices, sorted
+        mine = moving.take(pair_v)
         push = np.zeros((len(idx), 3))
-        np.add.at(push, slot[pair_v[mine]], n[mine])
+        np.add.at(push, np.searchsorted(idx, pair_v.compress(mine)), n.compress(mine, axis=0))
         push /= row_norms(push)[:, None]
-        ulp = np.spacing(np.abs(v64[idx]).max(axis=1).astype(np.float32)).astype(np.float64)
-        v32[idx] = (v64[idx] - push * (step * ulp)[:, None]).astype(np.float32)
+        vi = v64.take(idx, axis=0)
+        ulp = np.spacing(np.abs(vi).max(axis=1).astype(np.float32)).astype(np.float64)
+        v32[idx] = (vi - push * (step * ulp)[:, None]).astype(np.float32)
     raise _Pinched("float32 rounding could not keep every interface vertex inside the unit")
 
 
@@ -446,28 +448,29 @@ def _build_unit(model, row: int, col: int, reach: float, extra: float, merge: bo
         solid = parts[k]
 
     out = solid.to_mesh64()
-    v64 = np.array(out.vert_properties, dtype=np.float64)[:, :3]
-    fo = np.array(out.tri_verts, dtype=np.int64)
-    face_id = np.asarray(out.face_id, dtype=np.int64)
-    tri_src = np.where(face_id >= _BODY_FACE, face_id - _BODY_FACE, -1)
     scale = 1.0 / factor(d.output_units)
-    v_out = v64 * scale
+    v_out = out.vert_properties[:, :3] * scale         # (a new array: out's own is read-only)
+    fo = out.tri_verts.astype(np.int64)
+    face_id = np.fromiter(out.face_id, np.int64, len(fo))   # (a list; fromiter reads it fastest)
+    tri_src = np.where(face_id >= _BODY_FACE, face_id - _BODY_FACE, -1)
     v32 = _round_directed(v_out, fo, tri_src, v * scale, f, _shared_mask(model, row, col, tags))
     # merge vertices that became identical in float32 exactly as an STL reader
     # does (read_stl), drop collapsed triangles, and apply the check's own test
     # (every vertex of a manifold's mesh is used, so merging the vertex list is
     # merging the triangles' corners, as the reader does)
     uniq, index = merge_points(v32)
-    f32 = index[fo]
+    f32 = index.take(fo)
     ok = (f32[:, 0] != f32[:, 1]) & (f32[:, 1] != f32[:, 2]) & (f32[:, 2] != f32[:, 0])
-    f32 = f32[ok]
+    collapsed = not ok.all()
+    if collapsed:
+        f32 = f32[ok]
     if edge_defects(f32, len(uniq)) is not None:
         raise _Pinched("the mesh is not closed after float32 rounding (a pinched edge)")
     # what a reader of the STL gets must be one solid: closed (above) and connected
     # (merging float32 vertices cannot split the solid; dropping collapsed triangles might)
-    if not ok.all() and _components(f32, len(uniq)) != 1:
+    if collapsed and _components(f32, len(uniq)) != 1:
         raise _Pinched("the float32 mesh is not one solid")
-    v_final = np.ascontiguousarray(uniq, dtype=np.float32)
+    v_final = uniq                                      # (k, 3) float32, C-ordered
     body_volume = signed_volume(v, f)
     vol_out = signed_volume(v_final.astype(np.float64), f32)
     dirn = insertion_direction(model, row, col)

@@ -244,15 +244,6 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     tris = np.flatnonzero(on_shared)
     pair_v = f.take(tris, axis=0).ravel()
     pair_t = np.repeat(tri_src.take(tris), 3)
-    # skip original lattice vertices (they are shared exactly); tested once per vertex
-    lattice = np.zeros(len(v64), dtype=bool)
-    lattice[pair_v] = True
-    used = np.flatnonzero(lattice)
-    lattice[used] = _same_rows(v64.take(used, axis=0), body_v)
-    keep = ~lattice[pair_v]
-    pair_v, pair_t = pair_v[keep], pair_t[keep]
-    if len(pair_v) == 0:
-        return v32
     # the (rounded) plane of every shared body triangle, once, then one per pair
     planes = np.flatnonzero(shared)
     row_of = np.cumsum(shared) - 1
@@ -264,6 +255,18 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     for step in range(1, 33):
         dist = np.einsum("ij,ij->i", v32.take(pair_v, axis=0).astype(np.float64) - c0, n)
         bad = dist > 0
+        if step == 1 and bad.any():
+            # original lattice vertices are shared exactly and never move: their pairs are
+            # dropped. Only a vertex outside now can be one that moves (a later step finds
+            # outside only vertices moved before), so only those are looked up in the body.
+            lattice = np.zeros(len(v64), dtype=bool)
+            lattice[pair_v.compress(bad)] = True
+            out = np.flatnonzero(lattice)
+            lattice[out] = _same_rows(v64.take(out, axis=0), body_v)
+            keep = ~lattice.take(pair_v)
+            if not keep.all():
+                pair_v, bad = pair_v.compress(keep), bad.compress(keep)
+                c0, n = c0.compress(keep, axis=0), n.compress(keep, axis=0)
         if not bad.any():
             return v32
         # move each offending vertex inwards, against the mean normal of all the
@@ -272,9 +275,12 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
         moving = np.zeros(len(v64), dtype=bool)
         moving[pair_v.compress(bad)] = True
         idx = np.flatnonzero(moving)                 # the offending vertices, sorted
+        # only the pairs of these vertices can be outside after this step (the others are
+        # inside and stay put): the next step measures them alone
         mine = moving.take(pair_v)
+        pair_v, c0, n = pair_v.compress(mine), c0.compress(mine, axis=0), n.compress(mine, axis=0)
         push = np.zeros((len(idx), 3))
-        np.add.at(push, np.searchsorted(idx, pair_v.compress(mine)), n.compress(mine, axis=0))
+        np.add.at(push, np.searchsorted(idx, pair_v), n)
         push /= row_norms(push)[:, None]
         vi = v64.take(idx, axis=0)
         ulp = np.spacing(np.abs(vi).max(axis=1).astype(np.float32)).astype(np.float64)

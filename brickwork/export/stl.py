@@ -71,21 +71,26 @@ def write_stl(path, vertices_f32, faces) -> None:
         raise ValueError("vertices contain NaN or infinity")
 
     f = f.astype(np.int64, copy=False)
-    rec = np.empty(len(f), dtype=_RECORD)
+    # the file's bytes, filled in place: header, count, then the records (zeroed: attribute 0)
+    data = bytearray(84 + _RECORD.itemsize * len(f))
+    data[:84] = HEADER + np.uint32(len(f)).astype("<u4").tobytes()
+    rec = np.frombuffer(data, dtype=_RECORD, offset=84)
     tri = v.take(f, axis=0)                              # (m, 3, 3) float32 (take: a plain gather)
     rec["vertices"] = tri
     rec["normal"] = _normals(tri.astype(np.float64))     # cast to float32 by the assignment
-    rec["attr"] = 0
     try:
         # Rewritten in place, not truncated first: ext4 (auto_da_alloc) flushes a file
         # truncated to zero when it is closed, which made rewriting a unit's file cost
-        # 0.2-1 ms of wall time against 0.03 ms for a new one. The tail of a longer old
+        # 0.2-4 ms of wall time against 0.03 ms for a new one. The tail of a longer old
         # file is cut off after the write.
         fd = os.open(path, os.O_WRONLY | os.O_CREAT | getattr(os, "O_BINARY", 0), 0o666)
-        with open(fd, "wb") as fh:
-            fh.write(HEADER + np.uint32(len(f)).astype("<u4").tobytes())
-            fh.write(rec)
-            fh.truncate()
+        try:
+            left = memoryview(data)
+            while left:
+                left = left[os.write(fd, left):]
+            os.ftruncate(fd, len(data))
+        finally:
+            os.close(fd)
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from exc
 

@@ -80,6 +80,7 @@ def _build_batch(task):
     from .unit.connectors import joints
 
     units_dir, cells = task
+    units_dir = Path(units_dir)
     # per-process caches (joints, insertion directions) serve one tile; dropping
     # them keeps a worker's memory flat however many units it builds
     _MODEL.drop_caches()
@@ -91,7 +92,7 @@ def _build_batch(task):
     out = []
     for row, col in cells:
         u = build_unit(_MODEL, row, col)
-        write_stl(Path(units_dir) / f"{u.id}.stl", u.vertices, u.faces)
+        write_stl(units_dir / f"{u.id}.stl", u.vertices, u.faces)
         e = manifest_entry(_MODEL, k3, {
             "id": u.id, "row": row, "column": col, "typology": u.typology,
             "volume": u.volume, "bbox": [list(u.bbox[0]), list(u.bbox[1])],

@@ -123,7 +123,8 @@ def merge_points(pts32: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     d = s[1:] != s[:-1]
     np.logical_or(d[:, 0], d[:, 1], out=new[1:])
     new[1:] |= d[:, 2]
-    group = np.cumsum(new) - 1
+    group = np.add.accumulate(new, dtype=np.int64)   # (np.cumsum's own set-up costs more than the sum)
+    group -= 1
     inverse = np.empty(len(pts), dtype=np.int64)
     inverse[order] = group
     return s.compress(new, axis=0), inverse

@@ -246,7 +246,7 @@ def _round_directed(v64, f, tri_src, body_v, body_f, shared):
     pair_t = np.repeat(tri_src.take(tris), 3)
     # the (rounded) plane of every shared body triangle, once, then one per pair
     planes = np.flatnonzero(shared)
-    row_of = np.cumsum(shared) - 1
+    row_of = np.add.accumulate(shared, dtype=np.int64) - 1     # (as np.cumsum, without its set-up)
     c = body_v.astype(np.float32).astype(np.float64).take(body_f.take(planes, axis=0), axis=0)  # (s, 3, 3)
     n = cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
     n /= row_norms(n)[:, None]

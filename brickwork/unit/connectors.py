@@ -680,15 +680,22 @@ def notch_lattice(j: Joint, extra: float = 0.0) -> np.ndarray | None:
     return np.stack([far, mid, end], axis=1)
 
 
-def _offset_hull(points: np.ndarray, tol: float) -> np.ndarray:
-    """Vertices of the convex hull of ``points`` with every face moved ``tol`` outwards."""
+def _offset_hull(clouds, tol: float) -> list:
+    """For each point set of ``clouds``: the vertices of its convex hull with every face
+    moved ``tol`` outwards.
+
+    All the hulls are taken first, then all the offsets: each qhull run costs several times
+    its work when qhull comes in cold, and a joint's pieces are taken one after another."""
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-    hull = ConvexHull(points)
-    eq = hull.equations.copy()          # n . x + c <= 0 inside, |n| = 1
-    eq[:, 3] -= tol
-    inside = points[hull.vertices].mean(axis=0)
-    return HalfspaceIntersection(eq, inside).intersections
+    hulls = [ConvexHull(points) for points in clouds]
+    out = []
+    for points, hull in zip(clouds, hulls):
+        eq = hull.equations.copy()          # n . x + c <= 0 inside, |n| = 1
+        eq[:, 3] -= tol
+        inside = points[hull.vertices].mean(axis=0)
+        out.append(HalfspaceIntersection(eq, inside).intersections)
+    return out
 
 
 def notch_pieces(j: Joint, reach: float = 0.0, extra: float = 0.0):
@@ -715,12 +722,13 @@ def notch_pieces(j: Joint, reach: float = 0.0, extra: float = 0.0):
     shift = j.sweep * j.sweep_length
     tol = j.tolerance * (1.0 + extra)
     sec = j.tab
-    pieces = []
+    clouds = []
     n = sec.shape[0]
     for i in range(n - 1):
         hi = sec[i + 1]
         if i + 2 < n and reach:
             hi = hi + reach * (sec[i + 2] - sec[i + 1])
         pts = np.concatenate([sec[i].reshape(-1, 3), hi.reshape(-1, 3)])
-        pieces.append(Manifold.hull_points(_offset_hull(np.concatenate([pts, pts + shift]), tol)))
-    return pieces
+        clouds.append(np.concatenate([pts, pts + shift]))
+    # (the hulls of all the pieces in turn, then their solids: see _offset_hull)
+    return [Manifold.hull_points(v) for v in _offset_hull(clouds, tol)]

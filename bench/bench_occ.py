@@ -11,6 +11,10 @@ box (up to the 1e-5 tilt of the insertion direction), so brickwork's own pieces 
 exported as boxes in mm (their bounding boxes, checked against their volumes) with the
 label's text, height and place, and build123d builds
 ``Box + tab boxes - notch boxes - pocket box - extruded Text`` and writes an STL.
+Each side writes every build to a new file, as a build writes its units' files (rewriting
+one file instead costs brickwork's writer 0.2-4 ms of wall time more on ext4, which flushes
+a file truncated to zero when it is closed; build123d's export, about 12 ms of meshing,
+measured the same either way).
 
 build123d is installed on first use into ``bench/.occ-venv`` (pinned below, not a
 project dependency); the OCC side runs there as ``bench/occ_unit.py`` in a subprocess.
@@ -162,7 +166,7 @@ def bench_brickwork(model, row, col, n, out):
         model.drop_caches()     # joints, insertion directions, tab solids, cells: from scratch
         t0 = time.perf_counter()
         r = build_unit(model, row, col)
-        write_stl(out / f"bw-{i % 2}.stl", r.vertices, r.faces)
+        write_stl(out / f"bw-{i}.stl", r.vertices, r.faces)
         times.append(time.perf_counter() - t0)
     return r, times
 
@@ -210,7 +214,7 @@ def bench_boxes(spec, n, out):
         tools = [box(*nb) for nb in spec["notches"]] + [pocket]
         solid = Manifold.batch_boolean([body] + tools, OpType.Subtract)
         m = solid.to_mesh()
-        write_stl(out / f"bx-{i % 2}.stl", np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts))
+        write_stl(out / f"bx-{i}.stl", np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts))
         times.append(time.perf_counter() - t0)
     return times
 
@@ -258,11 +262,11 @@ def main(argv=None) -> int:
         bw = float(np.mean(times))
         box_times = bench_boxes(spec, args.n, tmp)
         bx = float(np.mean(box_times))
-        bx_ok, bx_vol, bx_tris = stl_check(tmp / f"bx-{(args.n - 1) % 2}.stl")
+        bx_ok, bx_vol, bx_tris = stl_check(tmp / f"bx-{args.n - 1}.stl")
         units, secs = bench_pipeline(design, tmp / "build")
 
-        bw_ok, bw_vol, bw_tris = stl_check(tmp / f"bw-{(args.n - 1) % 2}.stl")
-        occ_ok, occ_vol, occ_tris = stl_check(tmp / f"occ-{(args.n - 1) % 2}.stl")
+        bw_ok, bw_vol, bw_tris = stl_check(tmp / f"bw-{args.n - 1}.stl")
+        occ_ok, occ_vol, occ_tris = stl_check(tmp / f"occ-{args.n - 1}.stl")
     finally:
         if args.keep:
             print(f"STLs kept in {tmp}")

@@ -2,8 +2,8 @@
 
 Runs inside bench/.occ-venv (not the project's venv): reads the unit's boxes and label
 (mm, exported from brickwork by bench_occ.py) as JSON on stdin, builds
-Box body + tab boxes - notch boxes - pocket box - engraved Text, writes an STL each
-time, and prints one JSON line with the timings and the result's volume.
+Box body + tab boxes - notch boxes - pocket box - engraved Text, writes it to a new STL
+file each time (as a build writes each unit's file), and prints one JSON line with the timings and the result's volume.
 
     bench/.occ-venv/bin/python bench/occ_unit.py OUT_DIR N < unit.json
 """
@@ -73,7 +73,7 @@ def main(argv):
     for i in range(n):
         ti = time.perf_counter()
         part = build(spec)
-        bd.export_stl(part, str(out / f"occ-{i % 2}.stl"))
+        bd.export_stl(part, str(out / f"occ-{i}.stl"))
         times.append(time.perf_counter() - ti)
     t1 = time.perf_counter()
     solids = part.solids()
@@ -87,7 +87,7 @@ def main(argv):
         "solids": len(solids),
         "closed": all(bool(s.is_valid) for s in solids) and bool(solids),
         "faces": len(part.faces()),
-        "stl_bytes": (out / f"occ-{(n - 1) % 2}.stl").stat().st_size,
+        "stl_bytes": (out / f"occ-{n - 1}.stl").stat().st_size,
         "versions": {"build123d": bd.__version__ if hasattr(bd, "__version__") else "?",
                      "ocp": _ocp_version(), "python": sys.version.split()[0]},
     }))

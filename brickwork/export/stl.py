@@ -10,7 +10,6 @@ only if float32 rounding kept it so (GEOMETRY-NOTES pitfall 5); this is what
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -79,18 +78,8 @@ def write_stl(path, vertices_f32, faces) -> None:
     rec["vertices"] = tri
     rec["normal"] = _normals(tri.astype(np.float64))     # cast to float32 by the assignment
     try:
-        # Rewritten in place, not truncated first: ext4 (auto_da_alloc) flushes a file
-        # truncated to zero when it is closed, which made rewriting a unit's file cost
-        # 0.2-4 ms of wall time against 0.03 ms for a new one. The tail of a longer old
-        # file is cut off after the write.
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | getattr(os, "O_BINARY", 0), 0o666)
-        try:
-            left = memoryview(data)
-            while left:
-                left = left[os.write(fd, left):]
-            os.ftruncate(fd, len(data))
-        finally:
-            os.close(fd)
+        with open(path, "wb") as fh:
+            fh.write(data)
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from exc
 

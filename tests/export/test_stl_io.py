@@ -41,7 +41,7 @@ def test_bytes_are_deterministic_and_layout(tmp_path):
 
 
 def test_rewriting_a_file_leaves_only_the_new_bytes(tmp_path):
-    # write_stl rewrites an existing file in place and cuts off what a longer old file had
+    # a rewritten file holds exactly the new bytes, whatever a longer old file had
     V, F = _box()
     fresh, p = tmp_path / "fresh.stl", tmp_path / "a.stl"
     write_stl(fresh, V[:, ::-1], F[:3])

@@ -300,34 +300,39 @@ def _grown(tab, tol, planes=None):
     not keep the root-to-end chords parallel). With ``planes`` (the section
     planes of a planar joint, see :func:`joint`), vertices of the inner
     sections move within their section's plane, so the grown sections stay planar.
+
+    A tab has a few dozen vertices: numpy's per-call cost, not the arithmetic, is the
+    price, so every edge vector and cross product the growth needs (the faces' mean
+    normals and, on a planar joint, the normals of the triangles around each vertex) is
+    taken from the tab's coordinates in one go, by index (:func:`_grown_index`).
     """
-    ea = _along(tab)                                    # along the edge
-    eb = tab[:, 1:2] - tab[:, 0:1]                      # root -> end
-    et = tab[:, :, 1:2] - tab[:, :, 0:1]                # t0 -> t1
-    # the mean normals of the three kinds of face at every vertex, in one go (a tab has
-    # a few dozen vertices: numpy's per-call cost, not the arithmetic, is the price)
-    x, y, ref = np.empty((3, 3) + tab.shape)
-    x[0], y[0], ref[0] = eb, et, ea     # the a faces: outward at the last section (minus at the first)
-    x[1], y[1], ref[1] = ea, et, eb     # the end face: outward at the end
-    x[2], y[2], ref[2] = ea, eb, et     # the t faces: outward at t1 (minus at t0)
-    n = cross(x, y)
-    n /= row_norms(n)[..., None]
-    n *= np.sign(np.einsum("...i,...i->...", n, ref))[..., None]
-    # one 3 x 3 system per vertex: row 0 the a face (at the end sections; inside, the
-    # direction the vertex may not move along), row 1 the end face, row 2 the t face
-    M = np.empty(tab.shape[:3] + (3, 3))
+    ix = _GROWN_INDEX.get(len(tab))
+    if ix is None:
+        ix = _GROWN_INDEX[len(tab)] = _grown_index(len(tab))
+    # with a trailing NaN for the corners of quads that do not exist
+    xyz = np.concatenate((tab.ravel(), _NAN))
+    e = xyz.take(ix.plus)
+    e -= xyz.take(ix.minus)
+    e /= ix.div                                   # central differences along the edge (exact / 1 elsewhere)
+    e, ref = e[:-ix.refs].reshape(4, -1), e[-ix.refs:].reshape(tab.shape[:3] + (3, 3))
+    c = e[0] * e[3]                               # cross(x, y) of every edge pair, see _grown_index
+    c -= e[1] * e[2]
+    # the mean normals of the three kinds of face at every vertex, oriented outward
+    # (minus at the first section and at t0): one 3 x 3 system per vertex, row 0 the a face
+    # (at the end sections; inside, the direction the vertex may not move along), row 1 the
+    # end face, row 2 the t face
+    n = c[:ix.refs].reshape(ref.shape)
+    n = n / row_norms(n)[..., None]
+    side = np.sign(np.einsum("...i,...i->...", n, ref))
+    side *= ix.outward
+    M = n * side[..., None]
     if planes is None:
-        M[1:-1, ..., 0, :] = ea[1:-1] / row_norms(ea[1:-1])[..., None]
+        ea = ref[1:-1, :, :, 0]
+        M[1:-1, ..., 0, :] = ea / row_norms(ea)[..., None]
     else:
         M[1:-1, ..., 0, :] = planes[1:-1, None, None, :]
-    M[0, ..., 0, :] = -n[0, 0]
-    M[-1, ..., 0, :] = n[0, -1]
-    M[..., 1, :] = n[1]
-    M[:, :, 0, 2, :] = -n[2, :, :, 0]
-    M[:, :, 1, 2, :] = n[2, :, :, 1]
-    rhs = np.full(tab.shape[:3] + (3, 1), tol)
-    rhs[1:-1, ..., 0, 0] = 0.0          # inner sections: no a face to clear
-    rhs[:, 0, :, 1, 0] = 0.0            # the root stays on the root face
+    # inner sections: no a face to clear; the root stays on the root face
+    rhs = ix.rhs * tol
     # On twisted faces the triangles around a vertex tilt away from the mean
     # plane used above (by 10 degrees and more on strongly twisted walls), and
     # a corner vertex's offset, which runs partly along the face, then comes
@@ -338,77 +343,107 @@ def _grown(tab, tol, planes=None):
     # slabs instead, see notch_pieces.)
     delta = np.linalg.solve(M, rhs)[..., 0]
     if planes is not None:
-        end, sides = _face_candidates(tab, M)
+        # the unit normals of the triangles the end face (row 1 of M; none at the root) and
+        # the t faces (row 2) can have at each vertex, oriented like the vertex's row of M:
+        # (6, 2, A, 2, 2, 3), see _grown_index
+        tri = c[ix.refs:].reshape((6, 2) + tab.shape[:3] + (3,))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tri /= np.sqrt(np.einsum("...i,...i->...", tri, tri))[..., None]
+        tri *= np.sign(np.einsum("...i,...i->...", tri, M[..., 1:, :].transpose(3, 0, 1, 2, 4)))[..., None]
         for _ in range(3):
-            # how far each vertex falls short of tol from its face's triangles (0 where it
+            # how far each vertex falls short of tol from its faces' triangles (0 where it
             # clears them all; fmin skips the NaN of quads that do not exist)
-            short_end = np.fmax(tol - np.fmin.reduce(np.einsum("...ki,...i->...k", end, delta[:, 1]), axis=-1), 0.0)
-            short_t = np.fmax(tol - np.fmin.reduce(np.einsum("...ki,...i->...k", sides, delta), axis=-1), 0.0)
-            grew = False
-            if short_end.max() > 1e-6 * tol:
-                rhs[:, 1, :, 1, 0] += short_end
-                grew = True
-            if short_t.max() > 1e-6 * tol:
-                rhs[..., 2, 0] += short_t
-                grew = True
-            if not grew:
+            short = np.fmax(tol - np.fmin.reduce(np.einsum("...i,...i->...", tri, delta), axis=0), 0.0)
+            end, t = short.reshape(2, -1).max(axis=1) > 1e-6 * tol
+            if end and t:
+                rhs[..., 1:, 0] += short.transpose(1, 2, 3, 0)
+            elif end or t:
+                rhs[..., 1 if end else 2, 0] += short[0 if end else 1]
+            else:
                 break
             delta = np.linalg.solve(M, rhs)[..., 0]
     return tab + delta
 
 
-def _corner_index(P: int, Q: int):
-    """Indices into a structured face (P, Q) padded by one point on every side, flattened:
-    for each point and each of the 12 triangles of :func:`_corner_normals`, the far ends
-    of its two edges from the point and the point itself, three (P, Q, 12) index arrays."""
-    p, q = np.meshgrid(np.arange(1, P + 1), np.arange(1, Q + 1), indexing="ij")
-    xs, ys = [], []
-    for sp in (-1, 1):
-        for sq in (-1, 1):
-            e1, e2, dg = (p + sp, q), (p, q + sq), (p + sp, q + sq)
-            xs += [e1, e1, dg]
-            ys += [e2, dg, e2]
-    flat = [np.stack([i * (Q + 2) + j for i, j in ends], axis=-1) for ends in (xs, ys)]
-    return flat[0], flat[1], np.repeat((p * (Q + 2) + q)[..., None], 12, axis=-1)
+_NAN = np.array([np.nan])
 
 
-_CORNER_INDEX: dict = {}
+@dataclass(frozen=True)
+class _GrownIndex:
+    """Where :func:`_grown` takes its edge vectors from, for a tab of A sections."""
+
+    plus: np.ndarray       # indices into the tab's coordinates (and a NaN after them)
+    minus: np.ndarray      # of each edge vector's ends: plus - minus
+    div: np.ndarray        # 2 for central differences along the edge, 1 elsewhere
+    refs: int              # the count of the last block (the faces' reference vectors)
+    outward: np.ndarray    # (A, 2, 2, 3) +-1: a face's normal at the first section and t0 points in
+    rhs: np.ndarray        # (A, 2, 2, 3, 1): 1 where a vertex must clear the face by tol, else 0
 
 
-def _corner_normals(F: np.ndarray) -> np.ndarray:
-    """(..., P, Q, 12, 3) unit normals of every triangle a structured face (P, Q, 3) can
-    have at each of its points: for each of the up-to-four quads around the
-    point, the planes through the point of (edge 1, edge 2), (edge 1,
-    diagonal), (diagonal, edge 2). NaN where a quad does not exist. Not oriented.
-    Leading axes of ``F`` (..., P, Q, 3) are faces of the same shape, done together."""
-    P, Q, _ = F.shape[-3:]
-    G = np.full(F.shape[:-3] + (P + 2, Q + 2, 3), np.nan)
-    G[..., 1:-1, 1:-1, :] = F
-    G = G.reshape(F.shape[:-3] + (-1, 3))
-    index = _CORNER_INDEX.get((P, Q))
-    if index is None:
-        index = _CORNER_INDEX[P, Q] = _corner_index(P, Q)
-    x, y, at = (np.take(G, i, axis=-2) for i in index)
-    n = cross(x - at, y - at)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return n / np.sqrt(np.einsum("...i,...i->...", n, n))[..., None]
+_GROWN_INDEX: dict = {}
 
 
-def _face_candidates(tab: np.ndarray, M: np.ndarray):
-    """The normals of the triangles around each vertex of the faces that :func:`_grown`
-    grows on a planar joint's tab, oriented like the mean outward normal of the
-    vertex's row of the system ``M``: (end face, (A, 2, 12, 3) over a x t at the end
-    level; row 1), (thickness faces, (A, 2, 2, 12, 3) over a x b x t; row 2). Row 0 has
-    none: the end faces of a planar joint lie in their (flat) section planes."""
-    F = np.empty((3,) + tab.shape[:2] + (3,))
-    F[0] = tab[:, 1]                    # the end face, (a, t)
-    F[1:] = tab.transpose(2, 0, 1, 3)   # the t0 and t1 faces, (a, b)
-    faces = _corner_normals(F)                                     # one call, three faces
-    end = faces[0]
-    sides = faces[1:].transpose(1, 2, 0, 3, 4)                     # (t, a, b) -> (a, b, t)
-    end = end * np.sign(np.einsum("...ki,...i->...k", end, M[:, 1, :, 1, :]))[..., None]
-    sides = sides * np.sign(np.einsum("...ki,...i->...k", sides, M[..., 2, :]))[..., None]
-    return end, sides
+def _grown_index(A: int) -> _GrownIndex:
+    """The index arrays of :func:`_grown` for a tab (A, 2, 2, 3).
+
+    The edge vectors come in four blocks, x rolled by one and by two components, y rolled
+    by one and by two, so that ``e[0] * e[3] - e[1] * e[2]`` is ``cross(x, y)`` component
+    by component as :func:`cross` computes it; then one block of the faces' reference
+    vectors. Each of the four blocks holds the pairs (x, y) of the three kinds of face at
+    every vertex (a, b, t), (A, 2, 2, 3) (the a faces: along b, along t; the end face:
+    along a, along t; the t faces: along a, along b), then the triangles the end face and
+    the vertex's t face can have at each vertex, (6, 2, A, 2, 2): for the quads before
+    and after the vertex along the edge, the triangles of (edge 1, edge 2), (edge 1,
+    diagonal) and (diagonal, edge 2) from the vertex (a tab's faces are one quad wide,
+    so each vertex has one quad across). Where a quad does not exist, and for the end face
+    at the root, the edges end at the NaN after the tab's coordinates. The reference
+    block holds the vectors along a, b and t at every vertex, (A, 2, 2, 3)."""
+    a, b, t = np.meshgrid(np.arange(A), np.arange(2), np.arange(2), indexing="ij")
+    nan = 4 * A                                 # (the point after the tab's: the NaN)
+
+    def at(a, b, t):                            # point index (the NaN off the tab)
+        return np.where((a >= 0) & (a < A), (a * 2 + b) * 2 + t, nan)
+
+    vertex = at(a, b, t)
+    ones = np.ones(a.shape)
+    # along a (np.gradient: central differences inside, one-sided at the ends), along b
+    # (root -> end), along t (t0 -> t1): (plus, minus, divisor)
+    along = [(at(np.minimum(a + 1, A - 1), b, t), at(np.maximum(a - 1, 0), b, t),
+              np.where((a > 0) & (a < A - 1), 2.0, 1.0)),
+             (at(a, 1, t), at(a, 0, t), ones),
+             (at(a, b, 1), at(a, b, 0), ones)]
+    faces = [(along[1], along[2]), (along[0], along[2]), (along[0], along[1])]   # (x, y): a, end, t faces
+    tri = np.empty((2, 6, 2) + a.shape, dtype=np.intp)    # [x, y], triangle, [end, t face], (a, b, t)
+    for i, sp in enumerate((-1, 1)):
+        for g, (e1, e2, dg) in enumerate([(at(a + sp, 1, t), at(a, 1, 1 - t), at(a + sp, 1, 1 - t)),
+                                          (at(a + sp, b, t), at(a, 1 - b, t), at(a + sp, 1 - b, t))]):
+            tri[0, 3 * i:3 * i + 3, g] = e1, e1, dg
+            tri[1, 3 * i:3 * i + 3, g] = e2, dg, e2
+    tri[:, :, 0, :, 0] = nan                    # no end face at the root
+
+    def coords(point, roll=0):                  # point indices -> their coordinates' (rolled)
+        return np.minimum(point[..., None] * 3 + (np.arange(3) + roll) % 3, 3 * nan).ravel()
+
+    def kinds(ends, k):                         # (A, 2, 2, 3): item k of each kind's vector
+        return np.stack([v[k] for v in ends], -1)
+
+    blocks = []
+    for i in (0, 1):                            # x, y
+        ends = [pair[i] for pair in faces]
+        for roll in (1, 2):
+            blocks.append((np.concatenate([coords(kinds(ends, 0), roll), coords(tri[i], roll)]),
+                           np.concatenate([coords(kinds(ends, 1), roll),
+                                           coords(np.broadcast_to(vertex, tri[i].shape), roll)]),
+                           np.concatenate([np.repeat(kinds(ends, 2), 3), np.ones(3 * tri[i].size)])))
+    blocks.append((coords(kinds(along, 0)), coords(kinds(along, 1)), np.repeat(kinds(along, 2), 3)))
+    plus, minus, div = (np.concatenate(x) for x in zip(*blocks))
+    outward = np.ones((A, 2, 2, 3))
+    outward[0, ..., 0] = -1.0                   # the a face at the first section
+    outward[:, :, 0, 2] = -1.0                  # the t face at t0
+    rhs = np.ones((A, 2, 2, 3, 1))
+    rhs[1:-1, ..., 0, 0] = 0.0                  # inner sections: no a face to clear
+    rhs[:, 0, :, 1, 0] = 0.0                    # the root stays on the root face
+    return _GrownIndex(plus, minus, div, 36 * A, outward, rhs)
 
 
 def joint(model, side: str, row: int, col: int) -> Joint:

@@ -768,16 +768,20 @@ def notch_lattice(j: Joint, extra: float = 0.0) -> np.ndarray | None:
     end, root = g[:, 1], g[:, 0]                                   # (A, 2, 3) over (t0, t1)
     q = cross(j.planes, d)                                      # in-plane, across d
     q *= np.sign(np.einsum("ij,ij->i", q, end[:, 1] - end[:, 0]))[:, None]
-    qe = np.einsum("ati,ai->at", end, q)
-    qr = np.einsum("ati,ai->at", root, q)
+    qr, qe = np.einsum("abti,ai->bat", g, q)                       # root and end, (A, 2) each
     outside = np.stack([qr[:, 0] < qe[:, 0], qr[:, 1] > qe[:, 1]], axis=1)   # root extends the strip
     lam = np.einsum("ati,i->at", root - end, d)
     if lam.min() <= 0.0:
         return None       # the sweep does not leave through the root side: no planar notch
-    beside = end + lam[..., None] * d
-    mid = np.where(outside[..., None], root, beside)
-    far = mid + j.sweep_length * d
-    return np.stack([far, mid, end], axis=1)
+    # the levels (far, R', end), filled in place (np.stack's set-up costs more than the copies)
+    out = np.empty((len(g), 3) + end.shape[1:])
+    out[:, 2] = end
+    mid = out[:, 1]
+    np.multiply(lam[..., None], d, out=mid)
+    mid += end                                                     # beside: end + lam d
+    np.copyto(mid, root, where=outside[..., None])
+    np.add(mid, j.sweep_length * d, out=out[:, 0])                 # far
+    return out
 
 
 def _offset_hull(clouds, tol: float) -> list:

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from brickwork.errors import OutputError
-from brickwork.export.manifest import read_manifest, round_sig, write_manifest
+from pathlib import Path
+
+from brickwork.export.manifest import dumps_unit, read_manifest, round_sig, to_jsonable, write_manifest
 
 
 def _manifest():
@@ -59,3 +62,35 @@ def test_read_errors(tmp_path):
     (tmp_path / "list.json").write_text("[]")
     with pytest.raises(OutputError):
         read_manifest(tmp_path / "list.json")
+
+
+def _json_unit(unit):
+    """dumps_unit's definition: json.dumps(indent=1), every line indented two more spaces."""
+    text = json.dumps(to_jsonable(unit), sort_keys=True, indent=1, allow_nan=False)
+    return "\n".join("  " + line for line in text.splitlines())
+
+
+class _Dict(dict):
+    pass
+
+
+@pytest.mark.parametrize("unit", [
+    {},
+    {"a": [], "b": {}, "c": [[], {}, [[]], [{}]], "d": (1, (2, 3)), "e": np.zeros((0, 3))},
+    {"b": 1e-7, "a": 1e300, "c": -0.0, "d": 5e-324, "e": 123456789012.0, "f": 2 / 3, "g": np.float32(1.1)},
+    {"i": np.int64(-3), "j": 10**30, "t": True, "f": np.bool_(False), "n": None, "arr": np.arange(6.0).reshape(2, 3)},
+    {"id": "é\u2028\x85\x0b\"\\/\n\t", "ü": "日本", 1: "an int key", None: "a None key", "p": Path("units/a b.stl")},
+    _Dict(z={"y": {"x": [1, [2, [3, {"k": "v"}]]]}}, a=_Dict()),
+], ids=["empty", "containers", "floats", "scalars", "strings", "nested"])
+def test_dumps_unit_is_json_dumps_indented(unit):
+    """dumps_unit writes the text json.dumps(to_jsonable(unit), sort_keys=True, indent=1) writes."""
+    assert dumps_unit(unit) == _json_unit(unit)
+
+
+@pytest.mark.parametrize("unit", [{"a": float("nan")}, {"b": [1.0, np.inf]}, {"z": np.float64("nan"), "a": -np.inf},
+                                  {"s": {1, 2}}, {"a": np.array(1.0)}])
+def test_dumps_unit_raises_as_json_dumps(unit):
+    with pytest.raises((ValueError, TypeError)) as expected:
+        _json_unit(unit)
+    with pytest.raises(expected.type, match=re.escape(str(expected.value))):
+        dumps_unit(unit)

@@ -77,66 +77,9 @@ def write_manifest_streamed(path, header: dict, unit_lines) -> None:
 
 
 def dumps_unit(unit: dict) -> str:
-    """One unit as it stands inside the manifest's "units" list (indented two levels):
-    ``json.dumps(to_jsonable(unit), sort_keys=True, indent=1, allow_nan=False)`` with
-    every line indented by two spaces, the same text (see :func:`_indented`)."""
-    return "  " + _indented(unit, "\n  ")
-
-
-_escape = json.encoder.encode_basestring_ascii      # json.dumps's own string encoder (C)
-
-
-def _indented(obj: Any, newline: str) -> str:
-    """``obj`` converted as :func:`to_jsonable` converts it and written as ``json.dumps(...,
-    sort_keys=True, indent=1, allow_nan=False)`` writes it, its lines after the first
-    starting with ``newline`` (a newline and the indentation of ``obj`` itself).
-
-    json's indenting encoder is pure Python (its C encoder cannot indent), and a build
-    writes one manifest entry per unit: done in one pass, with json's own string,
-    integer and float encoders, this is several times faster. The values are
-    converted in to_jsonable's order (so that a value that cannot go into the manifest
-    raises the same error); a dict's items are then written in sorted key order.
-    """
-    kind = type(obj)        # (the plain types first: most of a unit's values)
-    if kind is float:
-        return float.__repr__(round_sig(obj))
-    if kind is str:
-        return _escape(obj)
-    if kind is not dict and kind is not list:
-        return _indented_other(obj, newline)
-    inner = newline + " "
-    if kind is dict:
-        items = {str(k): _indented(v, inner) for k, v in obj.items()}
-        if not items:
-            return "{}"
-        return "{" + inner + ("," + inner).join([_escape(k) + ": " + items[k] for k in sorted(items)]) + newline + "}"
-    items = [_indented(v, inner) for v in obj]
-    if not items:
-        return "[]"
-    return "[" + inner + ("," + inner).join(items) + newline + "]"
-
-
-def _indented_other(obj: Any, newline: str) -> str:
-    """:func:`_indented` of the values that are not a plain float, str, dict or list."""
-    if isinstance(obj, (bool, np.bool_)):
-        return "true" if obj else "false"
-    if isinstance(obj, (int, np.integer)):
-        return int.__repr__(int(obj))
-    if isinstance(obj, (float, np.floating)):
-        return float.__repr__(round_sig(float(obj)))
-    if isinstance(obj, str):
-        return _escape(obj)
-    if obj is None:
-        return "null"
-    if isinstance(obj, Path):
-        return _escape(obj.as_posix())
-    if isinstance(obj, dict):
-        return _indented(dict(obj.items()), newline)
-    if isinstance(obj, np.ndarray):
-        return _indented([v for v in obj.tolist()], newline)
-    if isinstance(obj, (list, tuple)):
-        return _indented(list(obj), newline)
-    raise TypeError(f"cannot write {type(obj).__name__} into the manifest")
+    """One unit as it stands inside the manifest's "units" list (indented two levels)."""
+    text = json.dumps(to_jsonable(unit), sort_keys=True, indent=1, allow_nan=False)
+    return "\n".join("  " + line for line in text.splitlines())
 
 
 def write_manifest(path, manifest: dict) -> None:

@@ -29,7 +29,11 @@ class Shell:
 
     def points(self, u, v, t) -> np.ndarray:
         """X(u, v, t) for broadcastable arrays -> (..., 3)."""
-        u, v, t = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float), np.asarray(t, float))
+        # the surface at (u, v) only: levels of t over the same points (a lattice's front
+        # and back, a pocket's floor, back and top) are broadcast in the offset term, so
+        # the surface is not evaluated again for every level
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        t = np.asarray(t, float)
         s, _, _, n = self.surface.frame(u, v)
         return s + (self.sign * t)[..., None] * self.mitred(u, v, n)
 

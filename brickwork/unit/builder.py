@@ -139,15 +139,12 @@ def _label_warp(model, frame, t_base):
     return warp
 
 
-def _label_edge(model, row, col) -> float:
+def _label_edge(pk) -> float:
     """Longest edge (mm) a solid in the label's frame may keep when it is warped onto the
-    unit: the cell's lattice steps (which keep the chord tolerance), so that the warped
-    faces follow the curved unit instead of cutting chords under it (which would leave
-    islands of material in the letters)."""
-    lat = model.cell_lattice(row, col)[:, :, 1]
-    step = min(np.linalg.norm(np.diff(lat, axis=0), axis=-1).mean(),
-               np.linalg.norm(np.diff(lat, axis=1), axis=-1).mean())
-    return max(step, _LABEL_EDGE_MM)
+    unit: the cell's lattice steps (which keep the chord tolerance; measured by
+    pocket_region, pk.step), so that the warped faces follow the curved unit instead of
+    cutting chords under it (which would leave islands of material in the letters)."""
+    return max(pk.step, _LABEL_EDGE_MM)
 
 
 def _warped(solid, warp, edge, name, what):
@@ -162,7 +159,7 @@ def _label_solid(model, row, col, pk, cs, name):
     depth = model.design.unit.label_depth
     over = min(0.5 * (pk.t_top - pk.t_floor), max(1.0, depth))
     warp = _label_warp(model, _label_frame(model, pk), pk.t_floor - depth)
-    return _warped(cs.extrude(depth + over), warp, _label_edge(model, row, col), name, "label")
+    return _warped(cs.extrude(depth + over), warp, _label_edge(pk), name, "label")
 
 
 def _engraved_pocket(model, row, col, pk, cs, name):
@@ -174,16 +171,16 @@ def _engraved_pocket(model, row, col, pk, cs, name):
     xs = sorted(((pk.u0 - uc) / sx, (pk.u1 - uc) / sx))
     ys = ((pk.v0 - vc) / sy, (pk.v1 - vc) / sy)
     rings = cs.to_polygons()
-    lo = np.min([r.min(0) for r in rings], axis=0)
-    hi = np.max([r.max(0) for r in rings], axis=0)
+    outline = np.concatenate(rings)
+    lo, hi = outline.min(0), outline.max(0)
     margin = 1e-3 * min(xs[1] - xs[0], ys[1] - ys[0])
     if lo[0] < xs[0] + margin or lo[1] < ys[0] + margin or hi[0] > xs[1] - margin or hi[1] > ys[1] - margin:
         return None
-    edge = _label_edge(model, row, col)
+    edge = _label_edge(pk)
     v, f = engraved_block(rings, (xs[0], ys[0], xs[1], ys[1]), depth, pk.t_top - pk.t_floor, edge)
     warp = _label_warp(model, frame, pk.t_floor - depth)
-    w = warp(v)
-    if _chords_within(warp, v, w, f, model.design.unit.chord_tolerance):
+    w, within = _chords_within(warp, v, f, model.design.unit.chord_tolerance)
+    if within:
         # bent as it is, it follows the unit within the chord tolerance (the box is divided
         # at the lattice step; the floor's triangles between the rim and the letters are
         # measured): no refinement, one constructor of the bent vertices
@@ -191,21 +188,28 @@ def _engraved_pocket(model, row, col, pk, cs, name):
     return _warped(_manifold(v, f, name, "pocket with the label"), warp, edge, name, "pocket with the label")
 
 
-def _chords_within(warp, v, w, f, tol: float) -> bool:
-    """Whether the level triangles of ``f`` (all three corners at one z: the floor, the
-    top, the letters' bottoms) of the flat mesh ``v``, bent by ``warp`` (``w`` = warp(v)),
-    lie within ``tol`` of the offset surfaces they stand for: measured at every edge's
-    midpoint and every triangle's centroid, as the check measures the unit's faces.
-    (The upright walls are ruled along the offset direction, as a block's sides are.)"""
-    z = v[f, 2]
-    f = f[(z[:, 0] == z[:, 1]) & (z[:, 1] == z[:, 2])]
-    a, b, c = f[:, 0], f[:, 1], f[:, 2]
-    flat = np.concatenate([0.5 * (v[a] + v[b]), 0.5 * (v[b] + v[c]), 0.5 * (v[c] + v[a]),
-                           (v[a] + v[b] + v[c]) / 3.0])
-    chord = np.concatenate([0.5 * (w[a] + w[b]), 0.5 * (w[b] + w[c]), 0.5 * (w[c] + w[a]),
-                            (w[a] + w[b] + w[c]) / 3.0])
-    d = warp(flat) - chord
-    return float(np.einsum("ij,ij->i", d, d).max()) <= tol * tol
+def _chords_within(warp, v, f, tol: float):
+    """(w, within): the flat mesh ``v`` bent by ``warp``, and whether its level triangles
+    (all three corners at one z: the floor, the top, the letters' bottoms) lie within
+    ``tol`` of the offset surfaces they stand for: measured at every edge's midpoint and
+    every triangle's centroid, as the check measures the unit's faces. (The upright walls
+    are ruled along the offset direction, as a block's sides are.) The vertices and those
+    points are bent in one call: the surface is evaluated point by point, so each point
+    comes out as it would alone, and one evaluation costs far less than two."""
+    z = v[:, 2][f]
+    level = f[(z[:, 0] == z[:, 1]) & (z[:, 1] == z[:, 2])]
+    corners = v[level]                                                  # (k, 3 corners, 3)
+    nxt = [1, 2, 0]
+    # per triangle the midpoints of its edges a-b, b-c, c-a, then its centroid
+    flat = np.concatenate([v, (0.5 * (corners + corners[:, nxt])).reshape(-1, 3),
+                           (corners[:, 0] + corners[:, 1] + corners[:, 2]) / 3.0])
+    bent = warp(flat)
+    w = bent[:len(v)]
+    ends = w[level]
+    chord = np.concatenate([(0.5 * (ends + ends[:, nxt])).reshape(-1, 3),
+                            (ends[:, 0] + ends[:, 1] + ends[:, 2]) / 3.0])
+    d = bent[len(v):] - chord
+    return w, float(np.einsum("ij,ij->i", d, d).max()) <= tol * tol
 
 
 def _label_area_folds(model, pk) -> bool:

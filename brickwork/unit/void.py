@@ -34,15 +34,19 @@ class Pocket:
     # (|grad u|, |grad v|) at the box's centre on the floor, which limit width and height
     # (the label is mapped with them); None when the box is empty
     centre_gradients: tuple | None = None
+    # mm, the shorter of the mean steps of the cell's lattice along u and v on the back face
+    # (builder._label_edge: the edge length that keeps the chord tolerance)
+    step: float = np.inf
 
 
-def _edge_length(model, row, col, along_u):
-    lat = model.cell_lattice(row, col)
-    if along_u:
-        e = lat[:, [0, -1], 1]  # bottom and top edges on the back face
-        return float(np.linalg.norm(np.diff(e, axis=0), axis=-1).sum(0).mean())
-    e = lat[[0, -1], :, 1]
-    return float(np.linalg.norm(np.diff(e, axis=1), axis=-1).sum(1).mean())
+def _back_steps(model, row, col):
+    """Lengths (mm) of the edges of the cell's lattice on its back face: along u (m, n+1)
+    and along v (m+1, n). The pocket's width and height are its bottom and top (left and
+    right) edges' mean lengths; the label's refinement length is their mean step."""
+    from ..surfaces.base import row_norms
+
+    back = model.cell_lattice(row, col)[:, :, 1]
+    return row_norms(np.diff(back, axis=0)), row_norms(np.diff(back, axis=1))
 
 
 def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
@@ -56,8 +60,9 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
     r = tab_root(model)
     u0, u1 = g.u[col], g.u[col + 1]
     v0, v1 = g.v[row], g.v[row + 1]
-    width = _edge_length(model, row, col, True)
-    height = _edge_length(model, row, col, False)
+    along_u, along_v = _back_steps(model, row, col)
+    width = float(along_u[:, [0, -1]].sum(0).mean())      # the bottom and top edges
+    height = float(along_v[[0, -1]].sum(1).mean())        # the left and right edges
     half_gap = 0.5 * joint_gap(model)   # sides set back by it; tabs rooted r past that, notches reach it further
     notch_in = p + tol + half_gap + wall
     root_in = r + half_gap + wall
@@ -109,7 +114,8 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
             "rows/columns, or a smaller void_ratio",
         )
     top = offset_reach(T, d.unit.chord_tolerance)
-    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0), centre)
+    step = float(min(along_u.mean(), along_v.mean()))
+    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0), centre, step)
 
 
 def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:

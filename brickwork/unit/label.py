@@ -108,8 +108,8 @@ def engraved_block(rings, box, depth: float, height: float, step: float = np.inf
     from manifold3d import triangulate
 
     rings = [np.asarray(r, dtype=np.float64) for r in rings]
-    sizes = [len(r) for r in rings]
-    n = sum(sizes)
+    sizes = np.array([len(r) for r in rings])
+    n = int(sizes.sum())
     x0, y0, x1, y1 = box
     nx = max(1, int(np.ceil((x1 - x0) / step)))
     ny = max(1, int(np.ceil((y1 - y0) / step)))
@@ -136,31 +136,38 @@ def engraved_block(rings, box, depth: float, height: float, step: float = np.inf
     grid[..., 1] = ys[None, :]
     grid[..., 2] = top
     # each ring's edges i -> next(i); the solid lies to the left of every edge
-    starts = np.cumsum([0] + sizes[:-1])
+    starts = np.cumsum(sizes) - sizes
     i = np.arange(n)
     nxt = i + 1
-    nxt[starts + np.asarray(sizes) - 1] = starts
+    nxt[starts + sizes - 1] = starts
     # the floor: the rim with the letters as holes (rings reversed), facing -z; polygon
     # point j of triangulate's numbering -> vertex: the rim's, then each reversed ring's,
-    # whose point q is the ring's point (m - 1 - q)
+    # whose point q is the ring's point (m - 1 - q): vertex n + s + m - 1 - (j - s)
+    # for point j of the ring of m points from s
     floor = triangulate([rim.copy()] + [r[::-1] for r in rings])
     index = np.empty(k + n, dtype=np.int64)
     index[:k] = 2 * n + np.arange(k)
-    for s, m in zip(starts, sizes):
-        index[k + s:k + s + m] = n + s + (m - 1 - np.arange(m))
+    index[k:] = n + np.repeat(2 * starts + sizes - 1, sizes) - i
     # the top grid's vertex of rim point j (same x, y): its (ix, iy) in the grid
     ix = np.concatenate([np.arange(nx), np.full(ny, nx), np.arange(nx, 0, -1), np.zeros(ny, int)])
     iy = np.concatenate([np.zeros(nx, int), np.arange(ny), np.full(nx, ny), np.arange(ny, 0, -1)])
     base = 2 * n + k
     cr = 2 * n + np.arange(k)
-    crn = np.concatenate([cr[1:], cr[:1]])
+    crn = cr + 1
+    crn[-1] = cr[0]
     up = base + ix * (ny + 1) + iy
     upn = np.concatenate([up[1:], up[:1]])
     q = base + (np.arange(nx)[:, None] * (ny + 1) + np.arange(ny)[None, :]).ravel()
-    return verts, np.concatenate([
-        triangulate(rings)[:, ::-1],                            # letters' bottoms, facing -z
-        np.stack([i, nxt, nxt + n], axis=1), np.stack([i, nxt + n, i + n], axis=1),   # letters' walls
-        index[floor][:, ::-1],                                  # the floor
-        np.stack([cr, crn, upn], axis=1), np.stack([cr, upn, up], axis=1),            # box walls
-        np.stack([q, q + ny + 1, q + ny + 2], axis=1), np.stack([q, q + ny + 2, q + 1], axis=1),  # top, +z
-    ]).astype(np.int64)
+    bottoms = triangulate(rings)
+    floor = index[floor]
+    # triangles (columns of corners), outward-facing: the letters' bottoms (facing -z),
+    # the letters' walls, the floor (-z), the box's walls, the top (+z)
+    corners = [
+        [bottoms[:, 2], i, i, floor[:, 2], cr, cr, q, q],
+        [bottoms[:, 1], nxt, nxt + n, floor[:, 1], crn, upn, q + ny + 1, q + ny + 2],
+        [bottoms[:, 0], nxt + n, i + n, floor[:, 0], upn, up, q + ny + 2, q + 1],
+    ]
+    faces = np.empty((sum(len(p) for p in corners[0]), 3), dtype=np.int64)
+    for j, column in enumerate(corners):
+        np.concatenate(column, out=faces[:, j])
+    return verts, faces

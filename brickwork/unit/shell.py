@@ -69,15 +69,31 @@ class Shell:
     def gradient_norms(self, u, v, t):
         """(|grad u|, |grad v|) at X(u, v, t): parameter change per millimetre across u / v faces."""
         # the surface at (u, v) only: t (often a few levels over the same points) is
-        # broadcast afterwards, in the offset terms below
+        # broadcast afterwards, in the offset terms of _norms
         u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        _, dsu, dsv, n = self.surface.frame(*_stencil(u, v))
+        return self._norms(dsu[0], dsv[0], n, t)
+
+    def points_and_gradient_norms(self, u, v, t, gu, gv, gt):
+        """(points(u, v, t), gradient_norms(gu, gv, gt)) from one evaluation of the surface.
+        On the small arrays of one unit a call of the surface costs far more than its
+        points; the surface is evaluated point by point, so each point comes out of the
+        joined call as it does alone."""
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+        gu, gv = np.broadcast_arrays(np.asarray(gu, float), np.asarray(gv, float))
+        su, sv = _stencil(gu, gv)
+        k = u.size
+        s, dsu, dsv, n = self.surface.frame(np.concatenate([u.ravel(), su.ravel()]),
+                                            np.concatenate([v.ravel(), sv.ravel()]))
+        at, around = u.shape + (3,), su.shape + (3,)
+        n_at = self.mitred(u, v, n[:k].reshape(at))
+        x = s[:k].reshape(at) + (self.sign * np.asarray(t, float))[..., None] * n_at
+        return x, self._norms(dsu[k:].reshape(around)[0], dsv[k:].reshape(around)[0], n[k:].reshape(around), gt)
+
+    def _norms(self, su, sv, n, t):
+        """gradient_norms from the surface's derivatives su, sv at the points and its
+        normals n at the points of their :func:`_stencil`."""
         t = np.asarray(t, float)
-        # one surface evaluation for the point and its four neighbours (per-call
-        # overhead dominates for the small arrays a unit needs)
-        uu = np.stack([u, u + _H, u - _H, u, u])
-        vv = np.stack([v, v, v, v + _H, v - _H])
-        _, dsu, dsv, n = self.surface.frame(uu, vv)
-        su, sv = dsu[0], dsv[0]
         nu = (n[1] - n[2]) / (2 * _H)
         nv = (n[3] - n[4]) / (2 * _H)
         st = (self.sign * t)[..., None]
@@ -89,6 +105,13 @@ class Shell:
         det = guu * gvv - guv * guv
         det = np.where(det > 0, det, np.nan)
         return np.sqrt(gvv / det), np.sqrt(guu / det)
+
+
+def _stencil(u, v):
+    """(5, ...) parameters of the points (u, v) and of their neighbours at u +- h, v +- h,
+    whose normals give the derivatives of the normal in Shell._norms: one surface
+    evaluation for all five (per-call overhead dominates for the small arrays a unit needs)."""
+    return np.stack([u, u + _H, u - _H, u, u]), np.stack([v, v, v, v + _H, v - _H])
 
 
 def strips(creases: np.ndarray, a: np.ndarray):

@@ -11,7 +11,7 @@ uneven parameterisations never shrink a wall.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -37,6 +37,9 @@ class Pocket:
     # mm, the shorter of the mean steps of the cell's lattice along u and v on the back face
     # (builder._label_edge: the edge length that keeps the chord tolerance)
     step: float = np.inf
+    # the pocket's lattice (pocket_lattice), evaluated with the centre's gradients; None
+    # for the label area of a unit without a void, or a box that is empty
+    lattice: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 def _back_steps(model, row, col):
@@ -80,11 +83,11 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
         "top": max(ratio * height, need["top"]),
     }
     t_floor = (1.0 - d.unit.void_depth) * T if void else T
-    # slowest surface speed over the cell -> largest parameter step per mm
+    top = offset_reach(T, d.unit.chord_tolerance)
+    # slowest surface speed over the cell -> largest parameter step per mm (on a 5 x 5 grid)
     su = np.linspace(u0, u1, 5)
     sv = np.linspace(v0, v1, 5)
-    U, V = np.meshgrid(su, sv, indexing="ij")
-    gu, gv = model.shell.gradient_norms(U[None], V[None], np.array([t_floor, T])[:, None, None])
+    gu, gv = model.shell.gradient_norms(su[None, :, None], sv[None, None, :], np.array([t_floor, T])[:, None, None])
     gmax_u, gmax_v = float(np.nanmax(gu)), float(np.nanmax(gv))
     pu0 = u0 + inset["left"] * gmax_u
     pu1 = u1 - inset["right"] * gmax_u
@@ -94,14 +97,21 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
         pu0, pu1, pv0, pv1 = _clear_of_folds(model, pu0, pu1, pv0, pv1)
     w = width - inset["left"] - inset["right"]
     h = height - inset["bottom"] - inset["top"]
-    centre = None
+    centre = lattice = None
     if pu1 > pu0 and pv1 > pv0:
         # the label is laid out in mm around the box's centre and mapped with the gradients
         # there (builder._label_solid): the room it has is the box's parameter span at that
         # scale. Where the surface speed varies over the cell (the insets above use the
         # slowest), that is less than the metric estimate, and a label sized by the latter
         # ran past the pocket's walls (sealed cavities under the floor).
-        gc_u, gc_v = model.shell.gradient_norms(0.5 * (pu0 + pu1), 0.5 * (pv0 + pv1), t_floor)
+        uc, vc = 0.5 * (pu0 + pu1), 0.5 * (pv0 + pv1)
+        if void:
+            # the pocket's lattice in the same evaluation of the surface
+            lu, lv = _lattice_lines(model, row, col, pu0, pu1, pv0, pv1)
+            lattice, (gc_u, gc_v) = model.shell.points_and_gradient_norms(
+                lu[:, None, None], lv[None, :, None], np.array([t_floor, T, top]), uc, vc, t_floor)
+        else:
+            gc_u, gc_v = model.shell.gradient_norms(uc, vc, t_floor)
         centre = (float(gc_u), float(gc_v))
         w = min(w, (pu1 - pu0) / centre[0])
         h = min(h, (pv1 - pv0) / centre[1])
@@ -113,15 +123,24 @@ def pocket_region(model, row: int, col: int, has: dict, void: bool) -> Pocket:
             f"{max(inset['bottom'], inset['top']):.1f} mm insets); set void = false, use fewer "
             "rows/columns, or a smaller void_ratio",
         )
-    top = offset_reach(T, d.unit.chord_tolerance)
     step = float(min(along_u.mean(), along_v.mean()))
-    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0), centre, step)
+    return Pocket(pu0, pu1, pv0, pv1, t_floor, top, max(w, 0.0), max(h, 0.0), centre, step, lattice)
 
 
 def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
     """(A, B, 3, 3) lattice of the pocket, as dense as the cell's lattice, at three levels:
     the floor, the back face and the top beyond it. Levels (0, 2) are the block that is cut;
-    levels (0, 1) are the part of it inside the unit (the removed volume)."""
+    levels (0, 1) are the part of it inside the unit (the removed volume). (pocket_region
+    evaluates it with the box's centre, for a void.)"""
+    if pk.lattice is not None:
+        return pk.lattice
+    su, sv = _lattice_lines(model, row, col, pk.u0, pk.u1, pk.v0, pk.v1)
+    t = np.array([pk.t_floor, model.thickness, pk.t_top])
+    return model.shell.points(su[:, None, None], sv[None, :, None], t)
+
+
+def _lattice_lines(model, row, col, u0, u1, v0, v1):
+    """The u and v lines of the pocket lattice over the box [u0, u1] x [v0, v1]."""
     g = model.grid
     if model.shell.folded:
         # a folded surface: the cell's own lattice lines inside the pocket (one on every
@@ -131,14 +150,10 @@ def pocket_lattice(model, row, col, pk: Pocket) -> np.ndarray:
         # self-intersecting block (units pinched, or split by slivers)
         lu = np.asarray(g.lattice_u[g.col_index[col]:g.col_index[col + 1] + 1], float)
         lv = np.asarray(g.lattice_v[g.row_index[row]:g.row_index[row + 1] + 1], float)
-        su, sv = _inside(lu, pk.u0, pk.u1), _inside(lv, pk.v0, pk.v1)
-    else:
-        m = int(g.col_index[col + 1] - g.col_index[col])
-        n = int(g.row_index[row + 1] - g.row_index[row])
-        su, sv = np.linspace(pk.u0, pk.u1, m + 1), np.linspace(pk.v0, pk.v1, n + 1)
-    U, V = np.meshgrid(su, sv, indexing="ij")
-    t = np.array([pk.t_floor, model.thickness, pk.t_top])
-    return model.shell.points(U[..., None], V[..., None], t)
+        return _inside(lu, u0, u1), _inside(lv, v0, v1)
+    m = int(g.col_index[col + 1] - g.col_index[col])
+    n = int(g.row_index[row + 1] - g.row_index[row])
+    return np.linspace(u0, u1, m + 1), np.linspace(v0, v1, n + 1)
 
 
 def _inside(lattice: np.ndarray, lo: float, hi: float) -> np.ndarray:

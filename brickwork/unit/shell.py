@@ -70,8 +70,7 @@ class Shell:
         """(|grad u|, |grad v|) at X(u, v, t): parameter change per millimetre across u / v faces."""
         # the surface at (u, v) only: t (often a few levels over the same points) is
         # broadcast afterwards, in the offset terms of _norms
-        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
-        _, dsu, dsv, n = self.surface.frame(*_stencil(u, v))
+        _, dsu, dsv, n = self.surface.frame(*_stencil(np.asarray(u, float), np.asarray(v, float)))
         return self._norms(dsu[0], dsv[0], n, t)
 
     def points_and_gradient_norms(self, u, v, t, gu, gv, gt):
@@ -80,8 +79,7 @@ class Shell:
         points; the surface is evaluated point by point, so each point comes out of the
         joined call as it does alone."""
         u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
-        gu, gv = np.broadcast_arrays(np.asarray(gu, float), np.asarray(gv, float))
-        su, sv = _stencil(gu, gv)
+        su, sv = np.broadcast_arrays(*_stencil(np.asarray(gu, float), np.asarray(gv, float)))
         k = u.size
         s, dsu, dsv, n = self.surface.frame(np.concatenate([u.ravel(), su.ravel()]),
                                             np.concatenate([v.ravel(), sv.ravel()]))
@@ -107,11 +105,17 @@ class Shell:
         return np.sqrt(gvv / det), np.sqrt(guu / det)
 
 
+# the stencil's steps (u, v): each point and its neighbours at u +- h, v +- h; -0.0 where a
+# parameter stays (x + -0.0 is x for every x, signed zeros included; x + -h is x - h)
+_STEPS = np.array([[-0.0, _H, -_H, -0.0, -0.0], [-0.0, -0.0, -0.0, _H, -_H]])
+
+
 def _stencil(u, v):
     """(5, ...) parameters of the points (u, v) and of their neighbours at u +- h, v +- h,
     whose normals give the derivatives of the normal in Shell._norms: one surface
     evaluation for all five (per-call overhead dominates for the small arrays a unit needs)."""
-    return np.stack([u, u + _H, u - _H, u, u]), np.stack([v, v, v, v + _H, v - _H])
+    steps = _STEPS.reshape((2, 5) + (1,) * max(np.ndim(u), np.ndim(v)))
+    return u + steps[0], v + steps[1]
 
 
 def strips(creases: np.ndarray, a: np.ndarray):

@@ -39,6 +39,33 @@ def _glyph(ch: str):
     return tuple(polys), width / _font().get_size_in_points()
 
 
+def _laid_out(text: str):
+    """(points, sizes): the points (n, 2) of every closed contour of ``text`` at unit font
+    size, laid out from cached glyphs one after another, and the contours' sizes. Held in
+    one array, they are moved and scaled in one operation each, not contour by contour."""
+    contours, shifts = [], []
+    x = 0.0
+    for ch in text:
+        if ch.isspace():  # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES)
+            x += 0.35
+            continue
+        glyph, advance = _glyph(ch)
+        contours.extend(glyph)
+        shifts.extend([(x, 0.0)] * len(glyph))
+        x += advance
+    if not contours:
+        raise ValueError("empty label")
+    sizes = [len(p) for p in contours]
+    points = np.concatenate(contours)
+    points += np.repeat(np.array(shifts), sizes, axis=0)
+    return points, sizes
+
+
+def _contours(points, sizes) -> list:
+    """``points`` split into its contours (views of consecutive rows, contiguous)."""
+    return np.split(points, np.cumsum(sizes[:-1]))
+
+
 def text_outline(text: str):
     """Closed glyph contours of ``text`` at unit font size, laid out from cached glyphs.
 
@@ -47,21 +74,10 @@ def text_outline(text: str):
     polygons : tuple of (k, 2) float arrays (even-odd fill gives the glyphs)
     bbox : (x0, y0, x1, y1)
     """
-    polys = []
-    x = 0.0
-    for ch in text:
-        if ch.isspace():  # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES)
-            x += 0.35
-            continue
-        glyph, advance = _glyph(ch)
-        polys.extend(p + (x, 0.0) for p in glyph)
-        x += advance
-    if not polys:
-        raise ValueError("empty label")
-    allp = np.concatenate(polys)
-    x0, y0 = allp.min(0)
-    x1, y1 = allp.max(0)
-    return tuple(polys), (float(x0), float(y0), float(x1), float(y1))
+    points, sizes = _laid_out(text)
+    x0, y0 = points.min(0)
+    x1, y1 = points.max(0)
+    return tuple(_contours(points, sizes)), (float(x0), float(y0), float(x1), float(y1))
 
 
 def fit_label(text: str, width: float, height: float, min_height: float):
@@ -73,7 +89,10 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     Returns (polygons in mm centred on the origin, text height) or None when
     the text would be smaller than ``min_height``.
     """
-    polys, (x0, y0, x1, y1) = text_outline(text)
+    points, sizes = _laid_out(text)
+    x0, y0 = points.min(0)
+    x1, y1 = points.max(0)
+    x0, y0, x1, y1 = float(x0), float(y0), float(x1), float(y1)
     tw, th = x1 - x0, y1 - y0
     along = min(0.8 * height / th, 0.85 * width / tw)
     turned = min(0.8 * width / th, 0.85 * height / tw)
@@ -81,10 +100,10 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     if scale * th < min_height:
         return None
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    out = [(p - (cx, cy)) * scale for p in polys]
+    out = (points - (cx, cy)) * scale
     if turned > along:
-        out = [np.stack([-q[:, 1], q[:, 0]], axis=1) for q in out]
-    return [np.ascontiguousarray(q) for q in out], scale * th
+        out = np.stack([-out[:, 1], out[:, 0]], axis=1)
+    return _contours(out, sizes), scale * th
 
 
 def engraved_block(rings, box, depth: float, height: float, step: float = np.inf):

@@ -200,14 +200,13 @@ def _chords_within(warp, v, f, tol: float):
     level = f[(z[:, 0] == z[:, 1]) & (z[:, 1] == z[:, 2])]
     corners = v[level]                                                  # (k, 3 corners, 3)
     nxt = [1, 2, 0]
-    # per triangle the midpoints of its edges a-b, b-c, c-a, then its centroid
-    flat = np.concatenate([v, (0.5 * (corners + corners[:, nxt])).reshape(-1, 3),
-                           (corners[:, 0] + corners[:, 1] + corners[:, 2]) / 3.0])
+    # per triangle the midpoints of its edges a-b, b-c, c-a, then its centroid ((a + b) + c:
+    # a sum over the corners' axis adds them in turn)
+    flat = np.concatenate([v, (0.5 * (corners + corners[:, nxt])).reshape(-1, 3), corners.sum(1) / 3.0])
     bent = warp(flat)
     w = bent[:len(v)]
     ends = w[level]
-    chord = np.concatenate([(0.5 * (ends + ends[:, nxt])).reshape(-1, 3),
-                            (ends[:, 0] + ends[:, 1] + ends[:, 2]) / 3.0])
+    chord = np.concatenate([(0.5 * (ends + ends[:, nxt])).reshape(-1, 3), ends.sum(1) / 3.0])
     d = bent[len(v):] - chord
     return w, float(np.einsum("ij,ij->i", d, d).max()) <= tol * tol
 

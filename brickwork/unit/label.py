@@ -6,6 +6,7 @@ No font is downloaded at run time; outlines are cached per label text.
 from __future__ import annotations
 
 from functools import lru_cache
+from itertools import accumulate
 
 import numpy as np
 
@@ -63,7 +64,8 @@ def _laid_out(text: str):
 
 def _contours(points, sizes) -> list:
     """``points`` split into its contours (views of consecutive rows, contiguous)."""
-    return np.split(points, np.cumsum(sizes[:-1]))
+    ends = accumulate(sizes)
+    return [points[end - size:end] for end, size in zip(ends, sizes)]
 
 
 def text_outline(text: str):

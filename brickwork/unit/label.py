@@ -6,6 +6,7 @@ No font is downloaded at run time; outlines are cached per label text.
 from __future__ import annotations
 
 from functools import lru_cache
+from itertools import accumulate
 
 import numpy as np
 
@@ -39,6 +40,34 @@ def _glyph(ch: str):
     return tuple(polys), width / _font().get_size_in_points()
 
 
+def _laid_out(text: str):
+    """(points, sizes): the points (n, 2) of every closed contour of ``text`` at unit font
+    size, laid out from cached glyphs one after another, and the contours' sizes. Held in
+    one array, they are moved and scaled in one operation each, not contour by contour."""
+    contours, shifts = [], []
+    x = 0.0
+    for ch in text:
+        if ch.isspace():  # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES)
+            x += 0.35
+            continue
+        glyph, advance = _glyph(ch)
+        contours.extend(glyph)
+        shifts.extend([(x, 0.0)] * len(glyph))
+        x += advance
+    if not contours:
+        raise ValueError("empty label")
+    sizes = [len(p) for p in contours]
+    points = np.concatenate(contours)
+    points += np.repeat(np.array(shifts), sizes, axis=0)
+    return points, sizes
+
+
+def _contours(points, sizes) -> list:
+    """``points`` split into its contours (views of consecutive rows, contiguous)."""
+    ends = accumulate(sizes)
+    return [points[end - size:end] for end, size in zip(ends, sizes)]
+
+
 def text_outline(text: str):
     """Closed glyph contours of ``text`` at unit font size, laid out from cached glyphs.
 
@@ -47,21 +76,10 @@ def text_outline(text: str):
     polygons : tuple of (k, 2) float arrays (even-odd fill gives the glyphs)
     bbox : (x0, y0, x1, y1)
     """
-    polys = []
-    x = 0.0
-    for ch in text:
-        if ch.isspace():  # matplotlib raises on whitespace-only paths (GEOMETRY-NOTES)
-            x += 0.35
-            continue
-        glyph, advance = _glyph(ch)
-        polys.extend(p + (x, 0.0) for p in glyph)
-        x += advance
-    if not polys:
-        raise ValueError("empty label")
-    allp = np.concatenate(polys)
-    x0, y0 = allp.min(0)
-    x1, y1 = allp.max(0)
-    return tuple(polys), (float(x0), float(y0), float(x1), float(y1))
+    points, sizes = _laid_out(text)
+    x0, y0 = points.min(0)
+    x1, y1 = points.max(0)
+    return tuple(_contours(points, sizes)), (float(x0), float(y0), float(x1), float(y1))
 
 
 def fit_label(text: str, width: float, height: float, min_height: float):
@@ -73,7 +91,10 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     Returns (polygons in mm centred on the origin, text height) or None when
     the text would be smaller than ``min_height``.
     """
-    polys, (x0, y0, x1, y1) = text_outline(text)
+    points, sizes = _laid_out(text)
+    x0, y0 = points.min(0)
+    x1, y1 = points.max(0)
+    x0, y0, x1, y1 = float(x0), float(y0), float(x1), float(y1)
     tw, th = x1 - x0, y1 - y0
     along = min(0.8 * height / th, 0.85 * width / tw)
     turned = min(0.8 * width / th, 0.85 * height / tw)
@@ -81,10 +102,10 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     if scale * th < min_height:
         return None
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    out = [(p - (cx, cy)) * scale for p in polys]
+    out = (points - (cx, cy)) * scale
     if turned > along:
-        out = [np.stack([-q[:, 1], q[:, 0]], axis=1) for q in out]
-    return [np.ascontiguousarray(q) for q in out], scale * th
+        out = np.stack([-out[:, 1], out[:, 0]], axis=1)
+    return _contours(out, sizes), scale * th
 
 
 def engraved_block(rings, box, depth: float, height: float, step: float = np.inf):
@@ -108,8 +129,8 @@ def engraved_block(rings, box, depth: float, height: float, step: float = np.inf
     from manifold3d import triangulate
 
     rings = [np.asarray(r, dtype=np.float64) for r in rings]
-    sizes = [len(r) for r in rings]
-    n = sum(sizes)
+    sizes = np.array([len(r) for r in rings])
+    n = int(sizes.sum())
     x0, y0, x1, y1 = box
     nx = max(1, int(np.ceil((x1 - x0) / step)))
     ny = max(1, int(np.ceil((y1 - y0) / step)))
@@ -136,31 +157,38 @@ def engraved_block(rings, box, depth: float, height: float, step: float = np.inf
     grid[..., 1] = ys[None, :]
     grid[..., 2] = top
     # each ring's edges i -> next(i); the solid lies to the left of every edge
-    starts = np.cumsum([0] + sizes[:-1])
+    starts = np.cumsum(sizes) - sizes
     i = np.arange(n)
     nxt = i + 1
-    nxt[starts + np.asarray(sizes) - 1] = starts
+    nxt[starts + sizes - 1] = starts
     # the floor: the rim with the letters as holes (rings reversed), facing -z; polygon
     # point j of triangulate's numbering -> vertex: the rim's, then each reversed ring's,
-    # whose point q is the ring's point (m - 1 - q)
+    # whose point q is the ring's point (m - 1 - q): vertex n + s + m - 1 - (j - s)
+    # for point j of the ring of m points from s
     floor = triangulate([rim.copy()] + [r[::-1] for r in rings])
     index = np.empty(k + n, dtype=np.int64)
     index[:k] = 2 * n + np.arange(k)
-    for s, m in zip(starts, sizes):
-        index[k + s:k + s + m] = n + s + (m - 1 - np.arange(m))
+    index[k:] = n + np.repeat(2 * starts + sizes - 1, sizes) - i
     # the top grid's vertex of rim point j (same x, y): its (ix, iy) in the grid
     ix = np.concatenate([np.arange(nx), np.full(ny, nx), np.arange(nx, 0, -1), np.zeros(ny, int)])
     iy = np.concatenate([np.zeros(nx, int), np.arange(ny), np.full(nx, ny), np.arange(ny, 0, -1)])
     base = 2 * n + k
     cr = 2 * n + np.arange(k)
-    crn = np.concatenate([cr[1:], cr[:1]])
+    crn = cr + 1
+    crn[-1] = cr[0]
     up = base + ix * (ny + 1) + iy
     upn = np.concatenate([up[1:], up[:1]])
     q = base + (np.arange(nx)[:, None] * (ny + 1) + np.arange(ny)[None, :]).ravel()
-    return verts, np.concatenate([
-        triangulate(rings)[:, ::-1],                            # letters' bottoms, facing -z
-        np.stack([i, nxt, nxt + n], axis=1), np.stack([i, nxt + n, i + n], axis=1),   # letters' walls
-        index[floor][:, ::-1],                                  # the floor
-        np.stack([cr, crn, upn], axis=1), np.stack([cr, upn, up], axis=1),            # box walls
-        np.stack([q, q + ny + 1, q + ny + 2], axis=1), np.stack([q, q + ny + 2, q + 1], axis=1),  # top, +z
-    ]).astype(np.int64)
+    bottoms = triangulate(rings)
+    floor = index[floor]
+    # triangles (columns of corners), outward-facing: the letters' bottoms (facing -z),
+    # the letters' walls, the floor (-z), the box's walls, the top (+z)
+    corners = [
+        [bottoms[:, 2], i, i, floor[:, 2], cr, cr, q, q],
+        [bottoms[:, 1], nxt, nxt + n, floor[:, 1], crn, upn, q + ny + 1, q + ny + 2],
+        [bottoms[:, 0], nxt + n, i + n, floor[:, 0], upn, up, q + ny + 2, q + 1],
+    ]
+    faces = np.empty((sum(len(p) for p in corners[0]), 3), dtype=np.int64)
+    for j, column in enumerate(corners):
+        np.concatenate(column, out=faces[:, j])
+    return verts, faces

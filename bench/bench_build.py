@@ -49,8 +49,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGET_UPS = 200.0          # units per second ...
+TARGET_UPS = 200.0          # units per second (the core pipeline's target) ...
 TARGET_WORKERS = 2          # ... on this many cores
+SCALE_UPS = 1000.0          # issue 5's target on the same cores (printed; the exit code is the core's)
 CELL_U_MM = 50.0            # cell length along the wall
 CELL_V_MM = 25.0            # cell height
 THICKNESS_MM = 20.0
@@ -370,6 +371,8 @@ def main(argv=None) -> int:
     ok = ups >= TARGET_UPS
     print(f"\nTarget >= {TARGET_UPS:g} units/s on {TARGET_WORKERS} cores: measured {ups:.1f} units/s "
           f"with {tw} worker(s): {'PASS' if ok else 'FAIL'}")
+    print(f"Issue 5's target >= {SCALE_UPS:g} units/s on {TARGET_WORKERS} cores: "
+          f"{'PASS' if ups >= SCALE_UPS else 'FAIL'} ({ups / SCALE_UPS:.2f} of it)")
     return 0 if ok else 1
 
 

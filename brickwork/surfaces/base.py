@@ -38,6 +38,16 @@ def row_norms(n: np.ndarray) -> np.ndarray:
     return np.sqrt(x * x + y * y + z * z)
 
 
+def split_rows(x: np.ndarray, sizes) -> list:
+    """``x`` cut into consecutive pieces of ``sizes`` rows, as views (``np.split`` at the
+    running sums, without its set-up, which costs more than the cut on a unit's arrays)."""
+    out, at = [], 0
+    for k in sizes:
+        out.append(x[at:at + k])
+        at += k
+    return out
+
+
 class Surface:
     """Abstract, immutable parametric surface on [0, 1]^2 (millimetres).
 

@@ -41,7 +41,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import DesignError
-from ..surfaces.base import row_norms
+from ..surfaces.base import row_norms, split_rows
 from ..typology import unit_id
 from .block import A_MAX, A_MIN, B_MIN, cross
 
@@ -174,15 +174,6 @@ def _spaced(lo, hi, n: int) -> np.ndarray:
     return out
 
 
-def _split(x: np.ndarray, sizes) -> list:
-    """``x`` cut into consecutive pieces of ``sizes`` rows (``np.split``, without its set-up)."""
-    out, at = [], 0
-    for k in sizes:
-        out.append(x[at:at + k])
-        at += k
-    return out
-
-
 def _unit(v):
     n = math.sqrt(v.dot(v))         # np.linalg.norm(v), without its generic set-up
     return v / n if n > 0 else v
@@ -230,7 +221,7 @@ def insertion_directions(model, cells) -> list:
                     faces.append(f[tags == tag])
             f = np.concatenate(faces) if faces else np.empty((0, 3), dtype=f.dtype)
             corners.append(v.take(f.T, axis=0))                        # (3, m, 3)
-        normals = _split(_triangle_normals(*np.concatenate(corners, axis=1)), [c.shape[1] for c in corners])
+        normals = split_rows(_triangle_normals(*np.concatenate(corners, axis=1)), [c.shape[1] for c in corners])
         for (row, col), lat, nrm in zip(todo, lats, normals):
             # (a unit's normals in an array of their own, as alone: a matrix product's
             # rounding may depend on where its rows start)
@@ -654,7 +645,7 @@ def _sections(model, requests: list) -> list:
     a = a[:, None, None]
     swap = swap[:, None, None]
     x = model.shell.points(np.where(swap, bl, a), np.where(swap, a, bl), tt)
-    return _split(x, sizes)
+    return split_rows(x, sizes)
 
 
 # a planar sweep needs the insertion path well across the edge: |cos| of the

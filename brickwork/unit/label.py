@@ -6,9 +6,10 @@ No font is downloaded at run time; outlines are cached per label text.
 from __future__ import annotations
 
 from functools import lru_cache
-from itertools import accumulate
 
 import numpy as np
+
+from ..surfaces.base import split_rows
 
 _FONT = None
 MAX_TEXT_HEIGHT_MM = 10.0   # big enough to read across a room; larger only costs triangles
@@ -62,12 +63,6 @@ def _laid_out(text: str):
     return points, sizes
 
 
-def _contours(points, sizes) -> list:
-    """``points`` split into its contours (views of consecutive rows, contiguous)."""
-    ends = accumulate(sizes)
-    return [points[end - size:end] for end, size in zip(ends, sizes)]
-
-
 def text_outline(text: str):
     """Closed glyph contours of ``text`` at unit font size, laid out from cached glyphs.
 
@@ -79,7 +74,7 @@ def text_outline(text: str):
     points, sizes = _laid_out(text)
     x0, y0 = points.min(0)
     x1, y1 = points.max(0)
-    return tuple(_contours(points, sizes)), (float(x0), float(y0), float(x1), float(y1))
+    return tuple(split_rows(points, sizes)), (float(x0), float(y0), float(x1), float(y1))
 
 
 def fit_label(text: str, width: float, height: float, min_height: float):
@@ -105,7 +100,7 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     out = (points - (cx, cy)) * scale
     if turned > along:
         out = np.stack([-out[:, 1], out[:, 0]], axis=1)
-    return _contours(out, sizes), scale * th
+    return split_rows(out, sizes), scale * th
 
 
 def engraved_block(rings, box, depth: float, height: float, step: float = np.inf):

@@ -42,9 +42,10 @@ def _glyph(ch: str):
 
 
 def _laid_out(text: str):
-    """(points, sizes): the points (n, 2) of every closed contour of ``text`` at unit font
-    size, laid out from cached glyphs one after another, and the contours' sizes. Held in
-    one array, they are moved and scaled in one operation each, not contour by contour."""
+    """(points, sizes, bbox): the points (n, 2) of every closed contour of ``text`` at unit
+    font size, laid out from cached glyphs one after another, the contours' sizes, and the
+    points' (x0, y0, x1, y1). Held in one array, they are moved and scaled in one operation
+    each, not contour by contour."""
     contours, shifts = [], []
     x = 0.0
     for ch in text:
@@ -60,7 +61,9 @@ def _laid_out(text: str):
     sizes = [len(p) for p in contours]
     points = np.concatenate(contours)
     points += np.repeat(np.array(shifts), sizes, axis=0)
-    return points, sizes
+    x0, y0 = points.min(0)
+    x1, y1 = points.max(0)
+    return points, sizes, (float(x0), float(y0), float(x1), float(y1))
 
 
 def text_outline(text: str):
@@ -71,10 +74,8 @@ def text_outline(text: str):
     polygons : tuple of (k, 2) float arrays (even-odd fill gives the glyphs)
     bbox : (x0, y0, x1, y1)
     """
-    points, sizes = _laid_out(text)
-    x0, y0 = points.min(0)
-    x1, y1 = points.max(0)
-    return tuple(split_rows(points, sizes)), (float(x0), float(y0), float(x1), float(y1))
+    points, sizes, bbox = _laid_out(text)
+    return tuple(split_rows(points, sizes)), bbox
 
 
 def fit_label(text: str, width: float, height: float, min_height: float):
@@ -86,10 +87,7 @@ def fit_label(text: str, width: float, height: float, min_height: float):
     Returns (polygons in mm centred on the origin, text height) or None when
     the text would be smaller than ``min_height``.
     """
-    points, sizes = _laid_out(text)
-    x0, y0 = points.min(0)
-    x1, y1 = points.max(0)
-    x0, y0, x1, y1 = float(x0), float(y0), float(x1), float(y1)
+    points, sizes, (x0, y0, x1, y1) = _laid_out(text)
     tw, th = x1 - x0, y1 - y0
     along = min(0.8 * height / th, 0.85 * width / tw)
     turned = min(0.8 * width / th, 0.85 * height / tw)

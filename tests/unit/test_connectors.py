@@ -151,3 +151,21 @@ def test_a_unit_that_cannot_slide_in_straight_is_refused():
     opposed = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])    # faces no direction can leave
     with pytest.raises(DesignError, match="cannot be slid into place"):
         _tilted(m, 1, 1, m.cell_lattice(1, 1), opposed)
+
+
+def test_spaced_is_linspace_bit_for_bit():
+    # connectors._spaced repeats np.linspace's arithmetic without its set-up: the same bits,
+    # for scalars and for rows of ends, including steps that underflow and reversed spans
+    from brickwork.unit.connectors import _spaced
+
+    rng = np.random.default_rng(7)
+    for n in (2, 3, 5, 11):
+        for lo, hi in [(0.0, 1.0), (1.0, 0.0), (0.25, 0.25), (-3.7, 12.9), (1e-300, 2e-300),
+                       tuple(rng.uniform(-1, 1, 2))]:
+            assert np.array_equal(_spaced(lo, hi, n), np.linspace(lo, hi, n))
+        lo, hi = rng.uniform(-5, 5, (2, 4))
+        lo[1] = hi[1]                       # one row of zero steps
+        got = _spaced(lo, hi, n)
+        assert got.shape == (4, n)
+        for i in range(4):
+            assert np.array_equal(got[i], np.linspace(lo[i], hi[i], n))

@@ -43,7 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_build import SCALE_UPS, TARGET_WORKERS, design_toml, grid_for  # noqa: E402
+from bench_build import SCALE_UPS, TARGET_WORKERS, design_toml, grid_for
 
 
 class Recorder:
@@ -64,6 +64,7 @@ class Recorder:
 def install(rec: Recorder):
     """Put the recording proxy in the builder's names; returns a function that takes it out."""
     import manifold3d
+
     from brickwork.unit import builder
 
     Real = manifold3d.Manifold

@@ -218,8 +218,8 @@ def replay(log, volumes) -> float:
         elif op == "xor":
             m = live[me] ^ live[args[0]]
         elif op == "warp_batch":
-            points = iter(args)
-            m = live[me].warp_batch(lambda p: next(points))
+            # (called at once, in this step: it hands back the warped points in turn)
+            m = live[me].warp_batch(lambda p, points=iter(args): next(points))
         elif op == "decompose":
             for i, part in zip(res, live[me].decompose()):
                 live[i] = part

@@ -194,6 +194,12 @@ def _copy_mesh(mesh):
     return Mesh64(vert_properties=mesh.vert_properties.copy(), tri_verts=mesh.tri_verts.copy(), **kw)
 
 
+def _handing_back(points):
+    """A warp callback that returns the recorded warped points in turn."""
+    it = iter(points)
+    return lambda p: next(it)
+
+
 def replay(log, volumes) -> float:
     """CPU seconds of the logged calls alone, in order, on fresh manifold3d objects (checked:
     the volumes they give are those the builder got)."""
@@ -218,8 +224,7 @@ def replay(log, volumes) -> float:
         elif op == "xor":
             m = live[me] ^ live[args[0]]
         elif op == "warp_batch":
-            # (called at once, in this step: it hands back the warped points in turn)
-            m = live[me].warp_batch(lambda p, points=iter(args): next(points))
+            m = live[me].warp_batch(_handing_back(args))
         elif op == "decompose":
             for i, part in zip(res, live[me].decompose()):
                 live[i] = part

@@ -17,7 +17,9 @@ operations on the same operands with nothing else around them:
    callback returns the recorded points, so Python's share of it is not counted); CPU time per
    unit, best of ``--reps``. The replay must give the builder's volumes (to 1e-9 relative: a
    notch piece is replayed as the hull of its own vertices, which may order them differently),
-   or the script stops.
+   or the script stops;
+4. ``one constructor``: a manifold3d constructor of each finished unit's mesh, which is what
+   checking a unit made without booleans (stitched directly) would still cost manifold3d.
 
 The replay is the floor of any builder that keeps today's per-unit booleans: even if every
 line of Python around them took no time, units/s on W cores could not exceed
@@ -55,6 +57,7 @@ class Recorder:
         self.next_id = 0
         self.leaves = 0         # solids that reached a boolean without being made by a logged call
         self.volumes = []       # what the builder's volume() calls gave (the replay must give the same)
+        self.finished = []      # the finished units' meshes (to_mesh64 of the last solid)
 
     def new_id(self):
         self.next_id += 1
@@ -102,6 +105,8 @@ def install(rec: Recorder):
             rec.log.append((rec.unit, op, self.uid, args, ()))
             if op == "volume":
                 rec.volumes.append(res)
+            elif op == "to_mesh64":
+                rec.finished.append(_copy_mesh(res))
             return res
 
         def status(self):
@@ -245,6 +250,17 @@ def replay(log, volumes) -> float:
     return dt
 
 
+def construct(meshes) -> float:
+    """CPU seconds of one manifold3d constructor (with its status) per finished unit mesh: what
+    checking a unit made without booleans would cost manifold3d."""
+    from manifold3d import Manifold
+
+    t0 = time.process_time()
+    for mesh in meshes:
+        Manifold(mesh).status()
+    return time.process_time() - t0
+
+
 def build_sample(model, cells, out: Path):
     """The sample built and written as a pool worker does (pipeline._build_batch)."""
     from brickwork.export.manifest import dumps_unit
@@ -296,13 +312,14 @@ def main(argv=None) -> int:
         finally:
             uninstall()
         log = rec.log
-        units_whole, units_replay = [], []
+        units_whole, units_replay, units_check = [], [], []
         build_sample(model, cells, tmp / "units")      # warm
         for _ in range(a.reps):
             t0 = time.process_time()
             build_sample(model, cells, tmp / "units")
             units_whole.append((time.process_time() - t0) / len(cells))
             units_replay.append(replay(log, rec.volumes) / len(cells))
+            units_check.append(construct(rec.finished) / len(cells))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -323,6 +340,8 @@ def main(argv=None) -> int:
     print(f"{'manifold3d alone (replay, best)':44} {1e3 * floor:12.2f}   "
           f"(runs: {', '.join(f'{1e3 * x:.2f}' for x in units_replay)}; {100 * floor / whole:.0f} % of the unit)")
     print(f"{'everything else':44} {1e3 * (whole - floor):12.2f}")
+    print(f"{'one constructor of the finished unit (best)':44} {1e3 * min(units_check):12.2f}   "
+          "(what verifying a unit made without booleans would cost manifold3d)")
     print(f"issue 5's target {SCALE_UPS:.0f} units/s on {TARGET_WORKERS} cores = {1e3 * budget:.2f} CPU-ms per unit; "
           f"manifold3d alone uses {100 * floor / budget:.0f} % of it")
     print(f"bound with today's booleans, if everything else took no time: {TARGET_WORKERS / floor:.0f} units/s "

@@ -21,6 +21,8 @@ operations on the same operands with nothing else around them:
 4. ``one constructor``: a manifold3d constructor of each finished unit's mesh, which is what
    checking a unit made without booleans (stitched directly) would still cost manifold3d.
 
+Everything runs on one CPU (``brickwork.cpus.single_cpu``), as a build runs its units.
+
 The replay is the floor of any builder that keeps today's per-unit booleans: even if every
 line of Python around them took no time, units/s on W cores could not exceed
 ``W / replay``.  It prints that bound next to issue 5's target.
@@ -290,6 +292,15 @@ def main(argv=None) -> int:
     ap.add_argument("--reps", type=int, default=3, help="alternations of whole build and replay (default 3)")
     a = ap.parse_args(argv)
 
+    from brickwork.cpus import single_cpu
+
+    # as a build runs its units: on one CPU, so that manifold3d's TBB pool has no threads
+    # (unpinned, its idle threads burn about 1.7 CPU-ms per unit more here, wall time the same)
+    with single_cpu():
+        return _main(a)
+
+
+def _main(a) -> int:
     from brickwork.design import load_design
     from brickwork.model import Model
     from brickwork.pipeline import _validate

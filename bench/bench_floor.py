@@ -43,6 +43,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
@@ -54,8 +56,7 @@ class Recorder:
     """The log of one run of manifold3d calls: (op, arguments, result ids), in order."""
 
     def __init__(self):
-        self.log = []           # (unit index, op, self id, args, result ids)
-        self.unit = 0
+        self.log = []           # (op, self id, args, result ids)
         self.next_id = 0
         self.leaves = 0         # solids that reached a boolean without being made by a logged call
         self.volumes = []       # what the builder's volume() calls gave (the replay must give the same)
@@ -82,7 +83,7 @@ def install(rec: Recorder):
                 # taken as given (its mesh), not timed
                 rec.leaves += 1
                 p = P(m, rec.new_id())
-                rec.log.append((rec.unit, "leaf", None, (m.to_mesh64(),), (p.uid,)))
+                rec.log.append(("leaf", None, (m.to_mesh64(),), (p.uid,)))
                 m = p
             out.append(m)
         return out
@@ -94,17 +95,17 @@ def install(rec: Recorder):
         def __init__(self, m, uid):
             self.m, self.uid = m, uid
 
-        def _call(self, op, *args, data=None):
+        def _call(self, op, *args):
             res = getattr(self.m, op)(*[a.m if isinstance(a, P) else a for a in args])
             if isinstance(res, Real):
                 p = P(res, rec.new_id())
-                rec.log.append((rec.unit, op, self.uid, (data if data is not None else args), (p.uid,)))
+                rec.log.append((op, self.uid, args, (p.uid,)))
                 return p
             if isinstance(res, list) and res and isinstance(res[0], Real):
                 ps = [P(r, rec.new_id()) for r in res]
-                rec.log.append((rec.unit, op, self.uid, (), tuple(p.uid for p in ps)))
+                rec.log.append((op, self.uid, (), tuple(p.uid for p in ps)))
                 return ps
-            rec.log.append((rec.unit, op, self.uid, args, ()))
+            rec.log.append((op, self.uid, args, ()))
             if op == "volume":
                 rec.volumes.append(res)
             elif op == "to_mesh64":
@@ -138,13 +139,13 @@ def install(rec: Recorder):
                 return out
             res = self.m.warp_batch(keep)
             p = P(res, rec.new_id())
-            rec.log.append((rec.unit, "warp_batch", self.uid, tuple(seen), (p.uid,)))
+            rec.log.append(("warp_batch", self.uid, tuple(seen), (p.uid,)))
             return p
 
         def __xor__(self, other):
             (o,) = ids([other])
             res = P(self.m ^ o.m, rec.new_id())
-            rec.log.append((rec.unit, "xor", self.uid, (o.uid,), (res.uid,)))
+            rec.log.append(("xor", self.uid, (o.uid,), (res.uid,)))
             return res
 
         def __getattr__(self, k):
@@ -154,22 +155,21 @@ def install(rec: Recorder):
         def __new__(cls, mesh):
             p = P(Real(mesh), rec.new_id())
             # the builder's meshes are rebuilt per call: keep a copy of the arrays
-            rec.log.append((rec.unit, "ctor", None, (_copy_mesh(mesh),), (p.uid,)))
+            rec.log.append(("ctor", None, (_copy_mesh(mesh),), (p.uid,)))
             return p
 
         @staticmethod
         def batch_boolean(ms, op):
             ms = ids(ms)
             p = P(Real.batch_boolean([m.m for m in ms], op), rec.new_id())
-            rec.log.append((rec.unit, "batch_boolean", None, (tuple(m.uid for m in ms), op), (p.uid,)))
+            rec.log.append(("batch_boolean", None, (tuple(m.uid for m in ms), op), (p.uid,)))
             return p
 
         @staticmethod
         def compose(ms):
             ms = ids(ms)
-            p = P(Real.batch_boolean([m.m for m in ms], manifold3d.OpType.Add), rec.new_id())
-            rec.log.append((rec.unit, "batch_boolean", None,
-                            (tuple(m.uid for m in ms), manifold3d.OpType.Add), (p.uid,)))
+            p = P(Real.compose([m.m for m in ms]), rec.new_id())
+            rec.log.append(("compose", None, (tuple(m.uid for m in ms),), (p.uid,)))
             return p
 
     real_pieces = builder.notch_pieces
@@ -178,8 +178,9 @@ def install(rec: Recorder):
         out = []
         for m in real_pieces(*a, **k):
             p = P(m, rec.new_id())
-            # the hull manifold3d takes of the offset points (its vertices are those points)
-            rec.log.append((rec.unit, "hull", None, (m.to_mesh64().vert_properties[:, :3].copy(),), (p.uid,)))
+            # the hull manifold3d takes of the offset points, replayed as the hull of its own
+            # vertices (those of the points that are on it)
+            rec.log.append(("hull", None, (m.to_mesh64().vert_properties[:, :3].copy(),), (p.uid,)))
             out.append(p)
         return out
 
@@ -197,7 +198,7 @@ def _copy_mesh(mesh):
     kw = {}
     fid = getattr(mesh, "face_id", None)
     if fid is not None and len(fid):
-        kw["face_id"] = __import__("numpy").array(fid, dtype="uint64")
+        kw["face_id"] = np.array(fid, dtype=np.uint64)
     return Mesh64(vert_properties=mesh.vert_properties.copy(), tri_verts=mesh.tri_verts.copy(), **kw)
 
 
@@ -214,12 +215,12 @@ def replay(log, volumes) -> float:
 
     live = {}
     # leaves are given, not made: build them before the clock starts
-    for _, op, _, args, res in log:
+    for op, _, args, res in log:
         if op == "leaf":
             live[res[0]] = Manifold(args[0])
     got = []
     t0 = time.process_time()
-    for _, op, me, args, res in log:
+    for op, me, args, res in log:
         if op == "leaf":
             continue
         if op == "ctor":
@@ -228,6 +229,8 @@ def replay(log, volumes) -> float:
             m = Manifold.hull_points(args[0])
         elif op == "batch_boolean":
             m = Manifold.batch_boolean([live[i] for i in args[0]], args[1])
+        elif op == "compose":
+            m = Manifold.compose([live[i] for i in args[0]])
         elif op == "xor":
             m = live[me] ^ live[args[0]]
         elif op == "warp_batch":
@@ -245,7 +248,6 @@ def replay(log, volumes) -> float:
             live[res[0]] = m
     dt = time.process_time() - t0
     if len(got) != len(volumes) or any(abs(a - b) > 1e-9 * abs(b) for a, b in zip(got, volumes)):
-        import numpy as np
         d = np.abs(np.subtract(got, volumes)) / np.abs(volumes) if len(got) == len(volumes) else None
         raise SystemExit(f"bench_floor: the replay did not give the builder's volumes ({len(got)} vs "
                          f"{len(volumes)}; worst relative difference {None if d is None else d.max():.3g})")
@@ -335,7 +337,7 @@ def _main(a) -> int:
         shutil.rmtree(tmp, ignore_errors=True)
 
     ops = {}
-    for _, op, *_ in log:
+    for op, *_ in log:
         ops[op] = ops.get(op, 0) + 1
     whole = statistics.median(units_whole)
     floor = min(units_replay)

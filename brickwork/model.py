@@ -68,8 +68,13 @@ class Model:
     def _lattice(self, i0: int, i1: int, j0: int, j1: int):
         """(inner, outer) lattice points of lattice lines i0..i1 x j0..j1 (inclusive)."""
         u, v = self._lattice_uv(i0, i1, j0, j1)
-        s, _, _, n = self.surface.frame(u[:, None], v[None, :])
-        n = self.shell.mitred(u[:, None], v[None, :], n)   # on crease lines
+        return self._inner_outer(u[:, None], v[None, :])
+
+    def _inner_outer(self, u, v):
+        """(inner, outer) lattice points at parameters (u, v) (broadcast together): the
+        surface and its offset by the thickness (mitred on crease lines)."""
+        s, _, _, n = self.surface.frame(u, v)
+        n = self.shell.mitred(u, v, n)   # on crease lines
         return s, s + self.sign * self.thickness * n
 
     def column_blocks(self):
@@ -195,9 +200,7 @@ class Model:
                                       int(g.row_index[r]), int(g.row_index[r + 1])) for r, c in todo]
             u = np.concatenate([np.repeat(u, len(v)) for u, v in grids])
             v = np.concatenate([np.repeat(v[None], len(u), axis=0).ravel() for u, v in grids])
-            s, _, _, n = self.surface.frame(u, v)
-            n = self.shell.mitred(u, v, n)
-            outer = s + self.sign * self.thickness * n
+            s, outer = self._inner_outer(u, v)
             at = 0
             for (row, col), (cu, cv) in zip(todo, grids):
                 k = len(cu) * len(cv)

@@ -33,9 +33,12 @@ class Shell:
         # and back, a pocket's floor, back and top) are broadcast in the offset term, so
         # the surface is not evaluated again for every level
         u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
-        t = np.asarray(t, float)
         s, _, _, n = self.surface.frame(u, v)
-        return s + (self.sign * t)[..., None] * self.mitred(u, v, n)
+        return self._offset(s, u, v, n, t)
+
+    def _offset(self, s, u, v, n, t):
+        """X(u, v, t) from the surface's points ``s`` and normals ``n`` at (u, v)."""
+        return s + (self.sign * np.asarray(t, float))[..., None] * self.mitred(u, v, n)
 
     def mitred(self, u, v, n) -> np.ndarray:
         """The offset direction: the unit normal ``n`` of the surface at (u, v), except on a
@@ -84,8 +87,7 @@ class Shell:
         s, dsu, dsv, n = self.surface.frame(np.concatenate([u.ravel(), su.ravel()]),
                                             np.concatenate([v.ravel(), sv.ravel()]))
         at, around = u.shape + (3,), su.shape + (3,)
-        n_at = self.mitred(u, v, n[:k].reshape(at))
-        x = s[:k].reshape(at) + (self.sign * np.asarray(t, float))[..., None] * n_at
+        x = self._offset(s[:k].reshape(at), u, v, n[:k].reshape(at), t)
         return x, self._norms(dsu[k:].reshape(around)[0], dsv[k:].reshape(around)[0], n[k:].reshape(around), gt)
 
     def _norms(self, su, sv, n, t):

@@ -234,8 +234,8 @@ def _tilted(model, row, col, lat, nrm):
     normals ``nrm`` of its faces' triangles toward placed neighbours (see
     :func:`insertion_direction`)."""
     # (sums over the count: np.mean's arithmetic without its set-up)
-    bottom = lat[:, 0].reshape(-1, 3).sum(0) / (2 * len(lat))
-    top = lat[:, -1].reshape(-1, 3).sum(0) / (2 * len(lat))
+    bottom, top = lat[:, 0].reshape(-1, 3), lat[:, -1].reshape(-1, 3)
+    bottom, top = bottom.sum(0) / len(bottom), top.sum(0) / len(top)
     d = _unit(bottom - top)
     if len(nrm):
         # a margin of 1e-5 rad: the faces part faster than float32 rounding of the

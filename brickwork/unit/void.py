@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DesignError
-from ..typology import unit_id
 from ..grid import offset_reach
+from ..surfaces.base import row_norms
+from ..typology import unit_id
 from .connectors import joint_gap, protrusion, tab_root
 
 
@@ -46,8 +47,6 @@ def _back_steps(model, row, col):
     """Lengths (mm) of the edges of the cell's lattice on its back face: along u (m, n+1)
     and along v (m+1, n). The pocket's width and height are its bottom and top (left and
     right) edges' mean lengths; the label's refinement length is their mean step."""
-    from ..surfaces.base import row_norms
-
     back = model.cell_lattice(row, col)[:, :, 1]
     return row_norms(np.diff(back, axis=0)), row_norms(np.diff(back, axis=1))
 

@@ -6,9 +6,9 @@ how much of that budget manifold3d's own C++ work takes on the bench wall's unit
 recording every manifold3d operation the unit builder performs and replaying the same
 operations on the same operands with nothing else around them:
 
-1. ``whole``: a sample of units of the ``bench_build.py`` wall, built and written the way a
-   pool worker does (``pipeline._build_batch``: the sample's joints together, then per unit
-   ``build_unit``, ``write_stl`` and its manifest entry), CPU time per unit;
+1. ``whole``: a sample of units of the ``bench_build.py`` wall, built and written by a pool
+   worker's own function (``pipeline._build_batch``: the sample's joints together, then per
+   unit ``build_unit``, ``write_stl`` and its manifest entry), CPU time per unit;
 2. ``record``: the same units again, with ``brickwork.unit.builder``'s ``Manifold`` (and its
    notch pieces) behind a recording proxy: every constructor (with a copy of its mesh), convex
    hull (with its points), boolean, simplify, refine/warp (with the warped points), volume,
@@ -266,25 +266,15 @@ def construct(meshes) -> float:
 
 
 def build_sample(model, cells, out: Path):
-    """The sample built and written as a pool worker does (pipeline._build_batch)."""
-    from brickwork.export.manifest import dumps_unit
-    from brickwork.export.stl import write_stl
-    from brickwork.lengths import factor
-    from brickwork.pipeline import manifest_entry
-    from brickwork.unit.builder import build_unit, unit_joints
-    from brickwork.unit.connectors import joints
+    """The sample built and written by the pool worker's own function (pipeline._build_batch,
+    with the model a forked worker inherits)."""
+    from brickwork import pipeline
 
-    model.drop_caches()
-    joints(model, list(dict.fromkeys(k for rc in cells for k in unit_joints(model, *rc))))
-    k3 = factor(model.design.output_units) ** 3
-    for row, col in cells:
-        u = build_unit(model, row, col)
-        write_stl(out / f"{u.id}.stl", u.vertices, u.faces)
-        dumps_unit(manifest_entry(model, k3, {
-            "id": u.id, "row": row, "column": col, "typology": u.typology, "volume": u.volume,
-            "bbox": [list(u.bbox[0]), list(u.bbox[1])], "insertion_direction": list(u.insertion_direction),
-            "tabs": [{"side": s, "into": i} for s, i in u.tabs], "removed": dict(u.removed),
-            "tab_volume": u.tab_volume, "labelled": u.labelled}))
+    saved, pipeline._MODEL = pipeline._MODEL, model
+    try:
+        pipeline._build_batch((str(out), cells))
+    finally:
+        pipeline._MODEL = saved
 
 
 def main(argv=None) -> int:
